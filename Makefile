@@ -1,0 +1,44 @@
+# bsolid: `make demo` and `make test` set everything up themselves.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+export VIRTUAL_ENV := $(abspath $(VENV))
+export PATH := $(abspath $(VENV))/bin:$(PATH)
+RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml $(wildcard Cargo.lock)
+
+.PHONY: all demo test test-rust test-python bench lint clean
+
+all: test
+
+$(VENV)/.venv-ok:
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q "maturin>=1.7,<2"
+	touch $@
+
+# Build the Rust extension and install the package (editable) with its test extras.
+$(VENV)/.built: $(VENV)/.venv-ok $(RUST_SRC) pyproject.toml
+	$(VENV)/bin/maturin develop --release --extras test -q
+	touch $@
+
+demo: $(VENV)/.built
+	$(PY) -m bsolid.paper
+
+test: test-rust test-python
+
+test-rust:
+	cargo test -p bsolid-core --quiet
+
+test-python: $(VENV)/.built
+	$(PY) -m pytest -q
+
+bench: $(VENV)/.built
+	cargo bench -p bsolid-core --bench evaluate
+
+lint: $(VENV)/.built
+	cargo clippy --workspace --all-targets -- -D warnings
+	cargo fmt --all --check
+
+clean:
+	rm -rf $(VENV) target python/bsolid/*.so

@@ -1,0 +1,763 @@
+//! The tensor-product spline: one type for curves, surfaces and solids.
+//!
+//! A [`TensorSpline`] has 1, 2 or 3 parametric directions and any physical
+//! dimension. Inside, it always has three directions: a missing one is a
+//! degree-0 direction with one control point and knots `[0, 1]`, whose only
+//! basis function is 1. So one kernel, written for three directions, serves
+//! all three kinds, and the padding costs a loop of length one.
+//!
+//! The control net is stored as given by the user and, for evaluation, in
+//! homogeneous form `(w P, w)` over the wrapped net of a closed direction
+//! (`n + degree` points, the first `degree` repeated at the end). Polynomial
+//! splines skip the weight coordinate.
+
+use rayon::prelude::*;
+
+use crate::basis::{basis_funs, ders_basis_funs, BasisScratch};
+use crate::error::{check_finite, index_of, Error, Result};
+use crate::knots::{clamped_uniform, find_span, periodic_uniform, validate, validate_periodic};
+
+/// Parameter names by direction.
+pub const PARAM_NAMES: [&str; 3] = ["u", "v", "w"];
+/// Direction names by axis.
+pub const DIRECTION_NAMES: [&str; 3] = ["u", "v", "w"];
+/// The highest derivative order accepted per direction.
+pub const MAX_DERIV: usize = 32;
+/// Points per parallel work unit.
+const CHUNK: usize = 2048;
+
+/// One parametric direction: degree, knots (of the wrapped net when closed),
+/// number of user control points, closedness.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Direction {
+    degree: usize,
+    knots: Vec<f64>,
+    n: usize,
+    closed: bool,
+}
+
+impl Direction {
+    fn trivial() -> Self {
+        Self { degree: 0, knots: vec![0.0, 1.0], n: 1, closed: false }
+    }
+    /// The degree.
+    pub fn degree(&self) -> usize {
+        self.degree
+    }
+    /// The knot vector as stored (for a closed direction: `n + 2 degree + 1` knots).
+    pub fn knots(&self) -> &[f64] {
+        &self.knots
+    }
+    /// Number of control points given by the user in this direction.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// Whether the direction is closed (periodic).
+    pub fn closed(&self) -> bool {
+        self.closed
+    }
+    /// Number of control points of the (wrapped) net used for evaluation.
+    pub fn n_net(&self) -> usize {
+        if self.closed {
+            self.n + self.degree
+        } else {
+            self.n
+        }
+    }
+    /// The parametric domain `[knots[degree], knots[n_net]]`.
+    pub fn domain(&self) -> (f64, f64) {
+        (self.knots[self.degree], self.knots[self.n_net()])
+    }
+    fn span(&self, t: f64) -> usize {
+        find_span(&self.knots, self.n_net(), self.degree, t)
+    }
+}
+
+/// Everything needed to build a spline, as it comes from a user.
+///
+/// Per-direction options have one entry per parametric direction.
+#[derive(Debug, Clone, Copy)]
+pub struct SplineInput<'a> {
+    /// Number of parametric directions: 1 (curve), 2 (surface) or 3 (solid).
+    pub ndir: usize,
+    /// Shape of the control-point array: the net's extents, then the physical dimension.
+    pub control_shape: &'a [usize],
+    /// The control points, C order, `u` slowest.
+    pub control_points: &'a [f64],
+    /// Weights and their shape, or `None` for a polynomial spline.
+    pub weights: Option<(&'a [usize], &'a [f64])>,
+    /// Degree per direction, `None` for the default.
+    pub degree: &'a [Option<i64>],
+    /// Knots per direction, `None` for the default.
+    pub knots: &'a [Option<&'a [f64]>],
+    /// Closed (periodic) per direction.
+    pub closed: &'a [bool],
+}
+
+/// A B-spline or NURBS with 1, 2 or 3 parametric directions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TensorSpline {
+    ndir: usize,
+    dim: usize,
+    dirs: [Direction; 3],
+    control_points: Vec<f64>,
+    weights: Option<Vec<f64>>,
+    /// Homogeneous wrapped net, shape `(N1, N2, N3, stride)`.
+    net: Vec<f64>,
+    stride: usize,
+}
+
+fn dir_prefix(ndir: usize, d: usize) -> String {
+    if ndir == 1 {
+        String::new()
+    } else {
+        format!("{}-direction ", DIRECTION_NAMES[d])
+    }
+}
+
+fn kind_name(ndir: usize) -> &'static str {
+    match ndir {
+        1 => "a curve",
+        2 => "a surface",
+        _ => "a solid",
+    }
+}
+
+impl TensorSpline {
+    /// Builds a spline from user input, checking every rule.
+    ///
+    /// Defaults follow Mathematica: degree 3, lowered to `n - 1` in a direction
+    /// with fewer control points; when knots are given without a degree, the
+    /// degree is `len(knots) - n - 1` (open) or `(len(knots) - n - 1) / 2`
+    /// (closed); clamped uniform knots on `[0, 1]` (open) or uniform periodic
+    /// knots with domain `[0, 1]` (closed); no weights.
+    ///
+    /// # Errors
+    /// One [`Error`] naming the argument, the direction, the rule and the value.
+    pub fn new(input: SplineInput<'_>) -> Result<Self> {
+        let ndir = input.ndir;
+        if !(1..=3).contains(&ndir) {
+            return Err(Error::Invalid { param: "ndir".into(), message: format!("must be 1, 2 or 3, got {ndir}") });
+        }
+        for (what, len) in [("degree", input.degree.len()), ("knots", input.knots.len()), ("closed", input.closed.len())] {
+            if len != ndir {
+                return Err(Error::Invalid {
+                    param: what.into(),
+                    message: format!("must have one entry per direction ({ndir}), got {len}"),
+                });
+            }
+        }
+        let shape = input.control_shape;
+        let axes = match ndir {
+            1 => "(n, dim)",
+            2 => "(n1, n2, dim)",
+            _ => "(n1, n2, n3, dim)",
+        };
+        if shape.len() != ndir + 1 {
+            return Err(Error::Shape {
+                param: "control_points".into(),
+                expected: format!("{} axes {axes} for {}", ndir + 1, kind_name(ndir)),
+                got: shape.to_vec(),
+            });
+        }
+        if shape.iter().any(|&s| s == 0) {
+            return Err(Error::Shape {
+                param: "control_points".into(),
+                expected: format!("at least one point per direction and a dimension of at least 1, axes {axes}"),
+                got: shape.to_vec(),
+            });
+        }
+        let count: usize = shape.iter().product();
+        if input.control_points.len() != count {
+            return Err(Error::Invalid {
+                param: "control_points".into(),
+                message: format!("has {} values, but its shape {:?} needs {count}", input.control_points.len(), shape),
+            });
+        }
+        check_finite("control_points", input.control_points, shape)?;
+        let dim = shape[ndir];
+        let net_shape = &shape[..ndir];
+        let weights = match input.weights {
+            None => None,
+            Some((wshape, w)) => {
+                if wshape != net_shape {
+                    return Err(Error::Shape {
+                        param: "weights".into(),
+                        expected: format!("the control net's shape {net_shape:?}"),
+                        got: wshape.to_vec(),
+                    });
+                }
+                if w.len() != net_shape.iter().product::<usize>() {
+                    return Err(Error::Invalid { param: "weights".into(), message: "data does not match its shape".into() });
+                }
+                if let Some(k) = w.iter().position(|&x| !(x > 0.0 && x.is_finite())) {
+                    if w[k].is_infinite() {
+                        return Err(Error::NonFinite { param: "weights".into(), at: index_of(k, wshape), value: w[k] });
+                    }
+                    return Err(Error::NonPositiveWeight { at: index_of(k, wshape), value: w[k] });
+                }
+                Some(w.to_vec())
+            }
+        };
+        let mut dirs = [Direction::trivial(), Direction::trivial(), Direction::trivial()];
+        for d in 0..ndir {
+            dirs[d] = Self::direction(ndir, d, net_shape[d], input.degree[d], input.knots[d], input.closed[d])?;
+        }
+        let mut spline = Self {
+            ndir,
+            dim,
+            dirs,
+            control_points: input.control_points.to_vec(),
+            weights,
+            net: Vec::new(),
+            stride: 0,
+        };
+        spline.build_net();
+        Ok(spline)
+    }
+
+    fn direction(ndir: usize, d: usize, n: usize, degree: Option<i64>, knots: Option<&[f64]>, closed: bool) -> Result<Direction> {
+        let dir = dir_prefix(ndir, d);
+        let p: i64 = match (degree, knots) {
+            (Some(p), _) => p,
+            (None, Some(k)) => {
+                let extra = k.len() as i64 - n as i64 - 1;
+                if closed {
+                    if extra < 0 || extra % 2 != 0 {
+                        return Err(Error::CannotInferDegree {
+                            dir,
+                            count: k.len(),
+                            n,
+                            rule: "a closed direction needs n + 2 degree + 1 knots",
+                        });
+                    }
+                    extra / 2
+                } else {
+                    if extra < 0 {
+                        return Err(Error::CannotInferDegree { dir, count: k.len(), n, rule: "an open direction needs n + degree + 1 knots" });
+                    }
+                    extra
+                }
+            }
+            (None, None) => 3.min(n as i64 - 1),
+        };
+        if p < 0 {
+            return Err(Error::NegativeDegree { dir, degree: p });
+        }
+        if p >= n as i64 {
+            return Err(Error::DegreeTooHigh { dir, degree: p, needed: p + 1, n });
+        }
+        let p = p as usize;
+        let knots = match knots {
+            Some(k) => {
+                if closed {
+                    validate_periodic(&dir, k, n, p)?;
+                } else {
+                    validate(&dir, k, n, p)?;
+                }
+                k.to_vec()
+            }
+            None if closed => periodic_uniform(n, p),
+            None => clamped_uniform(n, p),
+        };
+        Ok(Direction { degree: p, knots, n, closed })
+    }
+
+    /// Fills the homogeneous wrapped net from the user's data.
+    fn build_net(&mut self) {
+        let rational = self.weights.is_some();
+        let dim = self.dim;
+        let stride = if rational { dim + 1 } else { dim };
+        let [n1, n2, n3] = [self.dirs[0].n_net(), self.dirs[1].n_net(), self.dirs[2].n_net()];
+        let [m1, m2, m3] = [self.dirs[0].n, self.dirs[1].n, self.dirs[2].n];
+        let mut net = vec![0.0; n1 * n2 * n3 * stride];
+        for i in 0..n1 {
+            for j in 0..n2 {
+                for k in 0..n3 {
+                    // wrapped index into the user's net
+                    let src = ((i % m1) * m2 + (j % m2)) * m3 + (k % m3);
+                    let dst = ((i * n2 + j) * n3 + k) * stride;
+                    let w = self.weights.as_ref().map_or(1.0, |w| w[src]);
+                    for c in 0..dim {
+                        net[dst + c] = w * self.control_points[src * dim + c];
+                    }
+                    if rational {
+                        net[dst + dim] = w;
+                    }
+                }
+            }
+        }
+        self.net = net;
+        self.stride = stride;
+    }
+
+    /// Number of parametric directions (1, 2 or 3).
+    pub fn ndir(&self) -> usize {
+        self.ndir
+    }
+    /// Physical dimension of the control points.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+    /// Whether the spline has weights.
+    pub fn is_rational(&self) -> bool {
+        self.weights.is_some()
+    }
+    /// The parametric directions (only the first [`ndir`](Self::ndir) are real).
+    pub fn directions(&self) -> &[Direction] {
+        &self.dirs[..self.ndir]
+    }
+    /// The control points as given, C order.
+    pub fn control_points(&self) -> &[f64] {
+        &self.control_points
+    }
+    /// Shape of the control-point array, `(n1, ..., dim)`.
+    pub fn control_shape(&self) -> Vec<usize> {
+        let mut s: Vec<usize> = self.directions().iter().map(|d| d.n).collect();
+        s.push(self.dim);
+        s
+    }
+    /// The weights as given, or `None`.
+    pub fn weights(&self) -> Option<&[f64]> {
+        self.weights.as_deref()
+    }
+
+    /// Checks a flat array of parameter rows (`ndir` values each).
+    fn check_params(&self, params: &[f64]) -> Result<()> {
+        let nd = self.ndir;
+        if params.len() % nd != 0 {
+            return Err(Error::Invalid {
+                param: "params".into(),
+                message: format!("must have {nd} values per point, got {} values", params.len()),
+            });
+        }
+        let domains: Vec<(f64, f64)> = self.directions().iter().map(Direction::domain).collect();
+        for (k, &t) in params.iter().enumerate() {
+            let d = k % nd;
+            let (lo, hi) = domains[d];
+            if !(lo <= t && t <= hi) {
+                let at = if nd == 1 { format!("params[{}]", k) } else { format!("params[{}, {}]", k / nd, d) };
+                if !t.is_finite() {
+                    return Err(Error::NonFinite { param: PARAM_NAMES[d].into(), at, value: t });
+                }
+                return Err(Error::OutsideDomain { name: PARAM_NAMES[d], at, value: t, dir: dir_prefix(nd, d), lo, hi });
+            }
+        }
+        Ok(())
+    }
+
+    fn check_deriv(&self, deriv: &[i64]) -> Result<[usize; 3]> {
+        let got = || format!("{deriv:?}");
+        if deriv.len() != self.ndir {
+            return Err(Error::Deriv {
+                reason: format!("must have one order per direction ({} for {})", self.ndir, kind_name(self.ndir)),
+                got: got(),
+            });
+        }
+        let mut m = [0usize; 3];
+        for (d, &k) in deriv.iter().enumerate() {
+            if k < 0 {
+                return Err(Error::Deriv { reason: "orders must be non-negative".into(), got: got() });
+            }
+            if k as usize > MAX_DERIV {
+                return Err(Error::Deriv { reason: format!("orders must be at most {MAX_DERIV}"), got: got() });
+            }
+            m[d] = k as usize;
+        }
+        Ok(m)
+    }
+
+    /// Points at `params`, a flat array of rows of `ndir` parameters.
+    /// Returns `dim` values per point.
+    ///
+    /// # Errors
+    /// A parameter that is not finite or outside its direction's domain.
+    pub fn evaluate(&self, params: &[f64]) -> Result<Vec<f64>> {
+        self.check_params(params)?;
+        Ok(self.scattered(params, &DerivSet::value(self.is_rational())))
+    }
+
+    /// The mixed partial derivative `d^(a+b+c) r / du^a dv^b dw^c` at each row of
+    /// `params`, with `deriv = [a, b, c]` (one order per direction).
+    ///
+    /// Rational splines use the quotient rule (Piegl & Tiller A4.4, generalised
+    /// to three directions): all lower derivatives of the homogeneous map are
+    /// computed and combined.
+    ///
+    /// # Errors
+    /// A malformed `deriv` or a bad parameter.
+    pub fn derivative(&self, params: &[f64], deriv: &[i64]) -> Result<Vec<f64>> {
+        let m = self.check_deriv(deriv)?;
+        self.check_params(params)?;
+        Ok(self.scattered(params, &DerivSet::derivative(m, self.is_rational())))
+    }
+
+    /// The Jacobian `J[i][j] = d x_i / d u_j` at each row of `params`:
+    /// `dim * ndir` values per point, row-major.
+    ///
+    /// # Errors
+    /// A bad parameter.
+    pub fn jacobian(&self, params: &[f64]) -> Result<Vec<f64>> {
+        self.check_params(params)?;
+        Ok(self.scattered(params, &DerivSet::jacobian(self.ndir, self.is_rational())))
+    }
+
+    /// Points (or one mixed derivative) on the tensor grid `grids[0] x grids[1] x ...`,
+    /// by the separable method: one basis matrix per direction, contracted one
+    /// axis at a time. Returns `prod(len) * dim` values, C order, `u` slowest.
+    ///
+    /// # Errors
+    /// The wrong number of grids, a bad parameter or a malformed `deriv`.
+    pub fn evaluate_grid(&self, grids: &[&[f64]], deriv: Option<&[i64]>) -> Result<Vec<f64>> {
+        if grids.len() != self.ndir {
+            return Err(Error::Invalid {
+                param: "grid".into(),
+                message: format!("needs one parameter array per direction ({}), got {}", self.ndir, grids.len()),
+            });
+        }
+        let m = match deriv {
+            Some(d) => self.check_deriv(d)?,
+            None => [0; 3],
+        };
+        for (d, g) in grids.iter().enumerate() {
+            let (lo, hi) = self.dirs[d].domain();
+            for (k, &t) in g.iter().enumerate() {
+                if !(lo <= t && t <= hi) {
+                    let at = format!("{}[{k}]", PARAM_NAMES[d]);
+                    if !t.is_finite() {
+                        return Err(Error::NonFinite { param: PARAM_NAMES[d].into(), at, value: t });
+                    }
+                    return Err(Error::OutsideDomain { name: PARAM_NAMES[d], at, value: t, dir: dir_prefix(self.ndir, d), lo, hi });
+                }
+            }
+        }
+        let set = if m == [0; 3] { DerivSet::value(self.is_rational()) } else { DerivSet::derivative(m, self.is_rational()) };
+        let zero = [0.0];
+        let mut g3: [&[f64]; 3] = [&zero, &zero, &zero];
+        g3[..self.ndir].copy_from_slice(grids);
+        Ok(self.grid(g3, &set))
+    }
+
+    // ----- kernels -------------------------------------------------------
+
+    /// Scattered evaluation of the outputs of `set` at every parameter row.
+    fn scattered(&self, params: &[f64], set: &DerivSet) -> Vec<f64> {
+        let nd = self.ndir;
+        let npts = params.len() / nd;
+        let per_point = set.outputs.len() * self.dim;
+        let mut out = vec![0.0; npts * per_point];
+        if npts == 0 {
+            return out;
+        }
+        out.par_chunks_mut(CHUNK * per_point)
+            .zip(params.par_chunks(CHUNK * nd))
+            .for_each_init(
+                || PointScratch::new(self, set),
+                |s, (o, p)| {
+                    for (row, t) in p.chunks_exact(nd).enumerate() {
+                        let mut t3 = [0.0; 3];
+                        t3[..nd].copy_from_slice(t);
+                        self.point(t3, set, s);
+                        set.finish(&s.hom, self.stride, self.dim, self.is_rational(), &mut s.res, &mut o[row * per_point..(row + 1) * per_point]);
+                    }
+                },
+            );
+        out
+    }
+
+    /// Homogeneous derivatives of every multi-index of `set` at one point, into `s.hom`.
+    fn point(&self, t: [f64; 3], set: &DerivSet, s: &mut PointScratch) {
+        let mut spans = [0usize; 3];
+        for d in 0..3 {
+            let dir = &self.dirs[d];
+            let p = dir.degree;
+            spans[d] = dir.span(t[d]);
+            if set.max[d] == 0 {
+                basis_funs(&dir.knots, spans[d], p, t[d], &mut s.basis[d], &mut s.ders[d][..p + 1]);
+            } else {
+                ders_basis_funs(&dir.knots, spans[d], p, t[d], set.max[d], &mut s.basis[d], &mut s.ders[d]);
+            }
+        }
+        let [p, q, r] = [self.dirs[0].degree, self.dirs[1].degree, self.dirs[2].degree];
+        let (n2, n3) = (self.dirs[1].n_net(), self.dirs[2].n_net());
+        let c = self.stride;
+        let (i0, j0, k0) = (spans[0] - p, spans[1] - q, spans[2] - r);
+        for (mi, m) in set.indices.iter().enumerate() {
+            let nu = &s.ders[0][m[0] * (p + 1)..(m[0] + 1) * (p + 1)];
+            let nv = &s.ders[1][m[1] * (q + 1)..(m[1] + 1) * (q + 1)];
+            let nw = &s.ders[2][m[2] * (r + 1)..(m[2] + 1) * (r + 1)];
+            let acc = &mut s.hom[mi * c..(mi + 1) * c];
+            acc.fill(0.0);
+            for (i, &bu) in nu.iter().enumerate() {
+                for (j, &bv) in nv.iter().enumerate() {
+                    let base = (((i0 + i) * n2 + (j0 + j)) * n3 + k0) * c;
+                    let row = &self.net[base..base + (r + 1) * c];
+                    s.tmp.fill(0.0);
+                    for (k, &bw) in nw.iter().enumerate() {
+                        for (t, &x) in s.tmp.iter_mut().zip(&row[k * c..(k + 1) * c]) {
+                            *t += bw * x;
+                        }
+                    }
+                    let buv = bu * bv;
+                    for (a, &t) in acc.iter_mut().zip(&s.tmp) {
+                        *a += buv * t;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Separable grid evaluation.
+    fn grid(&self, grids: [&[f64]; 3], set: &DerivSet) -> Vec<f64> {
+        let c = self.stride;
+        let dim = self.dim;
+        let rational = self.is_rational();
+        let [mu, mv, mw] = [grids[0].len(), grids[1].len(), grids[2].len()];
+        let per_point = set.outputs.len() * dim;
+        let mut out = vec![0.0; mu * mv * mw * per_point];
+        if out.is_empty() {
+            return out;
+        }
+        // One basis matrix per direction and derivative order: spans[d][a], vals[d][(a * (max+1) + k) * (p+1) + i].
+        let mats: Vec<BasisMatrix> = (0..3).map(|d| BasisMatrix::new(&self.dirs[d], grids[d], set.max[d])).collect();
+        let [n2, n3] = [self.dirs[1].n_net(), self.dirs[2].n_net()];
+        let [p, q, r] = [self.dirs[0].degree, self.dirs[1].degree, self.dirs[2].degree];
+        let nset = set.indices.len();
+        out.par_chunks_mut(mv * mw * per_point).enumerate().for_each_init(
+            || {
+                (
+                    vec![0.0; n2 * n3 * c],       // t1: net contracted along u
+                    vec![0.0; mv * n3 * c],       // t2: then along v
+                    vec![0.0; nset * mv * mw * c], // hom: then along w, per multi-index
+                    vec![0.0; nset * c],
+                    vec![0.0; nset * dim],
+                )
+            },
+            |(t1, t2, hom, pt, res), (a, o)| {
+                let su = mats[0].spans[a];
+                for (mi, m) in set.indices.iter().enumerate() {
+                    // u: t1[j, k, :] = sum_i Bu[a, i] P[su - p + i, j, k, :]
+                    let bu = mats[0].row(a, m[0]);
+                    t1.fill(0.0);
+                    for (i, &b) in bu.iter().enumerate() {
+                        let slab = &self.net[(su - p + i) * n2 * n3 * c..(su - p + i + 1) * n2 * n3 * c];
+                        for (x, &y) in t1.iter_mut().zip(slab) {
+                            *x += b * y;
+                        }
+                    }
+                    // v: t2[b, k, :] = sum_j Bv[b, j] t1[sv - q + j, k, :]
+                    for bi in 0..mv {
+                        let sv = mats[1].spans[bi];
+                        let bv = mats[1].row(bi, m[1]);
+                        let dst = &mut t2[bi * n3 * c..(bi + 1) * n3 * c];
+                        dst.fill(0.0);
+                        for (j, &b) in bv.iter().enumerate() {
+                            let src = &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
+                            for (x, &y) in dst.iter_mut().zip(src) {
+                                *x += b * y;
+                            }
+                        }
+                    }
+                    // w: hom[mi, b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]
+                    for bi in 0..mv {
+                        for g in 0..mw {
+                            let sw = mats[2].spans[g];
+                            let bw = mats[2].row(g, m[2]);
+                            let base = (mi * mv * mw + bi * mw + g) * c;
+                            let dst = &mut hom[base..base + c];
+                            dst.fill(0.0);
+                            let src = &t2[(bi * n3 + sw - r) * c..(bi * n3 + sw + 1) * c];
+                            for (k, &b) in bw.iter().enumerate() {
+                                for (x, &y) in dst.iter_mut().zip(&src[k * c..(k + 1) * c]) {
+                                    *x += b * y;
+                                }
+                            }
+                        }
+                    }
+                }
+                let _ = r;
+                for bi in 0..mv {
+                    for g in 0..mw {
+                        for mi in 0..nset {
+                            let base = (mi * mv * mw + bi * mw + g) * c;
+                            pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
+                        }
+                        let off = (bi * mw + g) * per_point;
+                        set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
+                    }
+                }
+            },
+        );
+        out
+    }
+}
+
+/// Basis values (and derivatives) of one direction at every grid parameter.
+struct BasisMatrix {
+    spans: Vec<usize>,
+    vals: Vec<f64>,
+    p1: usize,
+    rows: usize,
+}
+
+impl BasisMatrix {
+    fn new(dir: &Direction, ts: &[f64], max: usize) -> Self {
+        let p1 = dir.degree + 1;
+        let rows = max + 1;
+        let mut s = BasisScratch::new(dir.degree);
+        let mut spans = Vec::with_capacity(ts.len());
+        let mut vals = vec![0.0; ts.len() * rows * p1];
+        for (a, &t) in ts.iter().enumerate() {
+            let span = dir.span(t);
+            spans.push(span);
+            ders_basis_funs(&dir.knots, span, dir.degree, t, max, &mut s, &mut vals[a * rows * p1..(a + 1) * rows * p1]);
+        }
+        Self { spans, vals, p1, rows }
+    }
+    fn row(&self, a: usize, k: usize) -> &[f64] {
+        let o = (a * self.rows + k) * self.p1;
+        &self.vals[o..o + self.p1]
+    }
+}
+
+/// Per-thread work space for scattered evaluation.
+struct PointScratch {
+    basis: [BasisScratch; 3],
+    ders: [Vec<f64>; 3],
+    hom: Vec<f64>,
+    tmp: Vec<f64>,
+    res: Vec<f64>,
+}
+
+impl PointScratch {
+    fn new(s: &TensorSpline, set: &DerivSet) -> Self {
+        let mk = |d: usize| vec![0.0; (set.max[d] + 1) * (s.dirs[d].degree + 1)];
+        Self {
+            basis: [BasisScratch::new(s.dirs[0].degree), BasisScratch::new(s.dirs[1].degree), BasisScratch::new(s.dirs[2].degree)],
+            ders: [mk(0), mk(1), mk(2)],
+            hom: vec![0.0; set.indices.len() * s.stride],
+            tmp: vec![0.0; s.stride],
+            res: vec![0.0; set.indices.len() * s.dim],
+        }
+    }
+}
+
+/// A downward-closed set of derivative multi-indices in lexicographic order,
+/// which of them are returned, and the quotient-rule table that turns the
+/// homogeneous derivatives into those of the rational map.
+#[derive(Debug, Clone)]
+struct DerivSet {
+    indices: Vec<[usize; 3]>,
+    max: [usize; 3],
+    /// Positions in `indices` of the returned multi-indices.
+    outputs: Vec<usize>,
+    /// Write outputs component-major (`out[c * n_out + o]`), as a Jacobian wants.
+    component_major: bool,
+    /// For each multi-index m: (position of l, position of m - l, binomial(m, l)) for 0 < l <= m.
+    terms: Vec<Vec<(usize, usize, f64)>>,
+}
+
+fn binomial(n: usize, k: usize) -> f64 {
+    (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+}
+
+impl DerivSet {
+    fn build(mut indices: Vec<[usize; 3]>, outputs: Vec<[usize; 3]>, component_major: bool, rational: bool) -> Self {
+        indices.sort();
+        indices.dedup();
+        let pos = |m: &[usize; 3], idx: &[[usize; 3]]| idx.binary_search(m).ok();
+        let mut max = [0usize; 3];
+        for m in &indices {
+            for d in 0..3 {
+                max[d] = max[d].max(m[d]);
+            }
+        }
+        let mut terms = Vec::with_capacity(indices.len());
+        if rational {
+            for m in &indices {
+                let mut t = Vec::new();
+                for l in &indices {
+                    if *l != [0, 0, 0] && (0..3).all(|d| l[d] <= m[d]) {
+                        let rest = [m[0] - l[0], m[1] - l[1], m[2] - l[2]];
+                        if let (Some(li), Some(ri)) = (pos(l, &indices), pos(&rest, &indices)) {
+                            let coef = binomial(m[0], l[0]) * binomial(m[1], l[1]) * binomial(m[2], l[2]);
+                            t.push((li, ri, coef));
+                        }
+                    }
+                }
+                terms.push(t);
+            }
+        }
+        let outputs = outputs.iter().filter_map(|m| pos(m, &indices)).collect();
+        Self { indices, max, outputs, component_major, terms }
+    }
+
+    fn value(rational: bool) -> Self {
+        Self::build(vec![[0, 0, 0]], vec![[0, 0, 0]], false, rational)
+    }
+
+    fn derivative(m: [usize; 3], rational: bool) -> Self {
+        let indices = if rational {
+            let mut v = Vec::new();
+            for a in 0..=m[0] {
+                for b in 0..=m[1] {
+                    for c in 0..=m[2] {
+                        v.push([a, b, c]);
+                    }
+                }
+            }
+            v
+        } else {
+            vec![m]
+        };
+        Self::build(indices, vec![m], false, rational)
+    }
+
+    fn jacobian(ndir: usize, rational: bool) -> Self {
+        let units: Vec<[usize; 3]> = (0..ndir)
+            .map(|d| {
+                let mut e = [0; 3];
+                e[d] = 1;
+                e
+            })
+            .collect();
+        let mut indices = units.clone();
+        if rational {
+            indices.push([0, 0, 0]);
+        }
+        Self::build(indices, units, true, rational)
+    }
+
+    /// Turns the homogeneous derivatives `hom` (stride `c` per multi-index) into
+    /// the requested derivatives of the spline, written to `out`.
+    fn finish(&self, hom: &[f64], c: usize, dim: usize, rational: bool, res: &mut [f64], out: &mut [f64]) {
+        if rational {
+            // S^(m) = (A^(m) - sum_{0<l<=m} C(m,l) w^(l) S^(m-l)) / w^(0), in lexicographic order
+            let w0 = hom[dim];
+            for (mi, terms) in self.terms.iter().enumerate() {
+                for x in 0..dim {
+                    let mut v = hom[mi * c + x];
+                    for &(li, ri, coef) in terms {
+                        v -= coef * hom[li * c + dim] * res[ri * dim + x];
+                    }
+                    res[mi * dim + x] = v / w0;
+                }
+            }
+        } else {
+            for mi in 0..self.indices.len() {
+                res[mi * dim..(mi + 1) * dim].copy_from_slice(&hom[mi * c..mi * c + dim]);
+            }
+        }
+        let n_out = self.outputs.len();
+        for (o, &mi) in self.outputs.iter().enumerate() {
+            for x in 0..dim {
+                let v = res[mi * dim + x];
+                if self.component_major {
+                    out[x * n_out + o] = v;
+                } else {
+                    out[o * dim + x] = v;
+                }
+            }
+        }
+    }
+}

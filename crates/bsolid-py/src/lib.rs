@@ -1,0 +1,198 @@
+//! The Python module `bsolid._core`: array conversion and error mapping over
+//! `bsolid-core`, nothing else. Every core error becomes a `ValueError` with
+//! the core's message; the heavy work runs with the GIL released.
+
+use bsolid_core::{basis, Error, SplineInput, TensorSpline};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+fn value_error(e: Error) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A contiguous view of a read-only array, or a ValueError naming it.
+fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
+    a.as_slice().map_err(|_| PyValueError::new_err(format!("{name} must be a C-contiguous float64 array")))
+}
+
+fn to_array<'py>(py: Python<'py>, data: Vec<f64>, shape: Vec<usize>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    data.into_pyarray(py).reshape(shape)
+}
+
+/// The tensor-product spline of the core (1, 2 or 3 parametric directions).
+#[pyclass(frozen, module = "bsolid._core", name = "TensorSpline")]
+struct PyTensorSpline {
+    inner: TensorSpline,
+}
+
+#[pymethods]
+impl PyTensorSpline {
+    #[new]
+    #[pyo3(signature = (ndir, control_points, weights, degree, knots, closed))]
+    fn new(
+        ndir: usize,
+        control_points: PyReadonlyArrayDyn<'_, f64>,
+        weights: Option<PyReadonlyArrayDyn<'_, f64>>,
+        degree: Vec<Option<i64>>,
+        knots: Vec<Option<Vec<f64>>>,
+        closed: Vec<bool>,
+    ) -> PyResult<Self> {
+        let cshape = control_points.shape().to_vec();
+        let cdata = slice(&control_points, "control_points")?;
+        let wshape = weights.as_ref().map(|w| w.shape().to_vec());
+        let wdata = match &weights {
+            Some(w) => Some(slice(w, "weights")?),
+            None => None,
+        };
+        let knot_refs: Vec<Option<&[f64]>> = knots.iter().map(|k| k.as_deref()).collect();
+        let input = SplineInput {
+            ndir,
+            control_shape: &cshape,
+            control_points: cdata,
+            weights: wshape.as_deref().zip(wdata),
+            degree: &degree,
+            knots: &knot_refs,
+            closed: &closed,
+        };
+        TensorSpline::new(input).map(|inner| Self { inner }).map_err(value_error)
+    }
+
+    #[getter]
+    fn ndir(&self) -> usize {
+        self.inner.ndir()
+    }
+    #[getter]
+    fn dim(&self) -> usize {
+        self.inner.dim()
+    }
+    #[getter]
+    fn rational(&self) -> bool {
+        self.inner.is_rational()
+    }
+    #[getter]
+    fn degree(&self) -> Vec<usize> {
+        self.inner.directions().iter().map(|d| d.degree()).collect()
+    }
+    #[getter]
+    fn closed(&self) -> Vec<bool> {
+        self.inner.directions().iter().map(|d| d.closed()).collect()
+    }
+    #[getter]
+    fn knots(&self) -> Vec<Vec<f64>> {
+        self.inner.directions().iter().map(|d| d.knots().to_vec()).collect()
+    }
+    #[getter]
+    fn domain(&self) -> Vec<(f64, f64)> {
+        self.inner.directions().iter().map(|d| d.domain()).collect()
+    }
+    #[getter]
+    fn control_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        to_array(py, self.inner.control_points().to_vec(), self.inner.control_shape())
+    }
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
+        let shape: Vec<usize> = self.inner.directions().iter().map(|d| d.n()).collect();
+        self.inner.weights().map(|w| to_array(py, w.to_vec(), shape)).transpose()
+    }
+
+    /// Points at `params` of shape (N, ndir): an array (N, dim).
+    fn evaluate<'py>(&self, py: Python<'py>, params: PyReadonlyArrayDyn<'py, f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = params.shape().first().copied().unwrap_or(0);
+        let p = slice(&params, "params")?;
+        let out = py.detach(|| self.inner.evaluate(p)).map_err(value_error)?;
+        to_array(py, out, vec![n, self.inner.dim()])
+    }
+
+    /// The mixed derivative `deriv` at `params` (N, ndir): an array (N, dim).
+    fn derivative<'py>(&self, py: Python<'py>, params: PyReadonlyArrayDyn<'py, f64>, deriv: Vec<i64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = params.shape().first().copied().unwrap_or(0);
+        let p = slice(&params, "params")?;
+        let out = py.detach(|| self.inner.derivative(p, &deriv)).map_err(value_error)?;
+        to_array(py, out, vec![n, self.inner.dim()])
+    }
+
+    /// The Jacobian at `params` (N, ndir): an array (N, dim, ndir).
+    fn jacobian<'py>(&self, py: Python<'py>, params: PyReadonlyArrayDyn<'py, f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = params.shape().first().copied().unwrap_or(0);
+        let p = slice(&params, "params")?;
+        let out = py.detach(|| self.inner.jacobian(p)).map_err(value_error)?;
+        to_array(py, out, vec![n, self.inner.dim(), self.inner.ndir()])
+    }
+
+    /// Points (or a derivative) on a tensor grid: an array (len(g0), ..., dim).
+    #[pyo3(signature = (grids, deriv=None))]
+    fn evaluate_grid<'py>(
+        &self,
+        py: Python<'py>,
+        grids: Vec<PyReadonlyArray1<'py, f64>>,
+        deriv: Option<Vec<i64>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let slices = grids
+            .iter()
+            .map(|g| g.as_slice().map_err(|_| PyValueError::new_err("grid arrays must be contiguous float64")))
+            .collect::<PyResult<Vec<&[f64]>>>()?;
+        let mut shape: Vec<usize> = slices.iter().map(|s| s.len()).collect();
+        shape.push(self.inner.dim());
+        let out = py.detach(|| self.inner.evaluate_grid(&slices, deriv.as_deref())).map_err(value_error)?;
+        to_array(py, out, shape)
+    }
+}
+
+/// `BSplineBasis[{degree, knots}, index, t]`, or its `deriv`-th derivative, at every t.
+#[pyfunction]
+#[pyo3(signature = (degree, knots, index, t, deriv))]
+fn basis_function<'py>(
+    py: Python<'py>,
+    degree: i64,
+    knots: Vec<f64>,
+    index: i64,
+    t: PyReadonlyArray1<'py, f64>,
+    deriv: i64,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be contiguous float64"))?;
+    let n = ts.len();
+    let out = py.detach(|| basis::basis_function(degree, &knots, index, ts, deriv)).map_err(value_error)?;
+    to_array(py, out, vec![n])
+}
+
+/// Knot vectors the core generates.
+#[pyfunction]
+fn clamped_uniform_knots(n: i64, degree: i64) -> PyResult<Vec<f64>> {
+    if degree < 0 || n < degree + 1 {
+        return Err(PyValueError::new_err(format!("clamped knots need 0 <= degree < n, got n = {n}, degree = {degree}")));
+    }
+    Ok(bsolid_core::knots::clamped_uniform(n as usize, degree as usize))
+}
+
+/// The uniform periodic knot vector for a closed direction.
+#[pyfunction]
+fn periodic_uniform_knots(n: i64, degree: i64) -> PyResult<Vec<f64>> {
+    if degree < 0 || n < degree + 1 {
+        return Err(PyValueError::new_err(format!("periodic knots need 0 <= degree < n, got n = {n}, degree = {degree}")));
+    }
+    Ok(bsolid_core::knots::periodic_uniform(n as usize, degree as usize))
+}
+
+/// Checks a knot vector; raises ValueError naming the rule broken.
+#[pyfunction]
+#[pyo3(signature = (knots, n, degree, closed=false))]
+fn validate_knots(knots: Vec<f64>, n: usize, degree: usize, closed: bool) -> PyResult<()> {
+    let r = if closed {
+        bsolid_core::knots::validate_periodic("", &knots, n, degree)
+    } else {
+        bsolid_core::knots::validate("", &knots, n, degree)
+    };
+    r.map_err(value_error)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyTensorSpline>()?;
+    m.add_function(wrap_pyfunction!(basis_function, m)?)?;
+    m.add_function(wrap_pyfunction!(clamped_uniform_knots, m)?)?;
+    m.add_function(wrap_pyfunction!(periodic_uniform_knots, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_knots, m)?)?;
+    m.add("MAX_DERIV", bsolid_core::tensor::MAX_DERIV)?;
+    Ok(())
+}

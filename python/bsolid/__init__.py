@@ -1,0 +1,13 @@
+"""bsolid: B-spline and NURBS solids, surfaces and curves with a fast Rust core.
+
+>>> import bsolid
+>>> solid = bsolid.BSplineSolid([[[[i, j, k] for k in range(3)] for j in range(3)] for i in range(3)])
+>>> solid(0.5, 0.5, 0.5)
+array([1., 1., 1.])
+"""
+
+from . import knots
+from .splines import BSplineCurve, BSplineSolid, BSplineSurface, basis
+
+__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "knots"]
+__version__ = "0.1.0"
