@@ -34,12 +34,13 @@ def as_float_array(x, name: str) -> np.ndarray:
     if a.dtype.kind == "c":
         raise TypeError(f"{name} must hold real numbers, got complex values")
     if a.dtype.kind == "O":
-        try:
+        # check every entry first: astype(float) would turn None into NaN
+        flat = a.ravel()
+        missing = object()
+        bad = next((v for v in flat if not isinstance(v, numbers.Real)), missing)
+        if bad is missing:
             return np.asarray(a.astype(np.float64), order="C")
-        except (TypeError, ValueError):
-            pass
-        bad = next((v for v in a.ravel() if not isinstance(v, numbers.Real)), None)
-        if bad is None:  # nested sequences of unequal length
+        if isinstance(bad, (list, tuple, np.ndarray)):  # nested sequences of unequal length
             raise ValueError(f"{name} must be a rectangular array of numbers (ragged nesting)")
         raise TypeError(f"{name} must hold real numbers, got {type(bad).__name__} {bad!r}")
     raise TypeError(f"{name} must hold real numbers, got an array of dtype {a.dtype}")

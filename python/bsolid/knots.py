@@ -26,13 +26,13 @@ def clamped_uniform(n, degree) -> np.ndarray:
     """The clamped uniform knot vector on [0, 1] for ``n`` control points
     (Mathematica's ``SplineKnots -> Automatic``): ``degree + 1`` zeros, the
     interior knots ``i / (n - degree)``, ``degree + 1`` ones."""
-    return np.array(_core.clamped_uniform_knots(as_int(n, "n"), as_int(degree, "degree")))
+    return np.array(_core.default_knots(as_int(n, "n"), as_int(degree, "degree"), False))
 
 
 def periodic_uniform(n, degree) -> np.ndarray:
     """The uniform periodic knot vector of a closed direction with ``n``
     control points: ``n + 2 degree + 1`` knots ``(i - degree) / n``, domain [0, 1]."""
-    return np.array(_core.periodic_uniform_knots(as_int(n, "n"), as_int(degree, "degree")))
+    return np.array(_core.default_knots(as_int(n, "n"), as_int(degree, "degree"), True))
 
 
 def validate(knots, n, degree, closed=False) -> None:

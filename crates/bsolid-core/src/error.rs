@@ -14,7 +14,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum Error {
     /// An array has the wrong number of axes or the wrong extent along one.
-    #[error("{param} must have {expected}, got shape {got:?}")]
+    #[error("{param} must have {expected}, got shape {}", fmt_shape(got))]
     Shape {
         /// Name of the argument, e.g. `control_points`.
         param: String,
@@ -24,7 +24,7 @@ pub enum Error {
         got: Vec<usize>,
     },
     /// A number that must be finite is NaN or infinite.
-    #[error("{param} must be finite, got {value} at {at}")]
+    #[error("{param} must be finite, got {value} at {at}", value = Num(*value))]
     NonFinite {
         /// Name of the argument.
         param: String,
@@ -34,7 +34,7 @@ pub enum Error {
         value: f64,
     },
     /// A weight that is zero, negative or NaN.
-    #[error("weights must be positive, got {value} at {at}")]
+    #[error("weights must be positive, got {value} at {at}", value = Num(*value))]
     NonPositiveWeight {
         /// The index where the weight sits.
         at: String,
@@ -88,7 +88,7 @@ pub enum Error {
         got: usize,
     },
     /// Knots that decrease somewhere.
-    #[error("{dir}knots must be non-decreasing, got knots[{index}] = {a} > knots[{next}] = {b}", next = index + 1)]
+    #[error("{dir}knots must be non-decreasing, got knots[{index}] = {a} > knots[{next}] = {b}", next = index + 1, a = Num(*a), b = Num(*b))]
     DecreasingKnots {
         /// Direction prefix.
         dir: String,
@@ -100,7 +100,7 @@ pub enum Error {
         b: f64,
     },
     /// A knot repeated more often than the degree allows.
-    #[error("{dir}knot {value} has multiplicity {multiplicity}, but {place} knots may repeat at most {max} times for degree {degree}")]
+    #[error("{dir}knot {value} has multiplicity {multiplicity}, but {place} knots may repeat at most {max} times for degree {degree}", value = Num(*value))]
     Multiplicity {
         /// Direction prefix.
         dir: String,
@@ -116,7 +116,7 @@ pub enum Error {
         degree: usize,
     },
     /// A parametric domain of zero length.
-    #[error("{dir}knots give an empty domain [knots[{lo_index}], knots[{hi_index}]] = [{lo}, {hi}]")]
+    #[error("{dir}knots give an empty domain [knots[{lo_index}], knots[{hi_index}]] = [{lo}, {hi}]", lo = Num(*lo), hi = Num(*hi))]
     EmptyDomain {
         /// Direction prefix.
         dir: String,
@@ -130,7 +130,7 @@ pub enum Error {
         hi: f64,
     },
     /// Knots of a closed direction whose spacing does not repeat.
-    #[error("{dir}knots of a closed direction must be periodic: the spacing knots[{j1}] - knots[{i}] = {d1} must equal knots[{j2}] - knots[{i2}] = {d2}", j1 = i + 1, j2 = i2 + 1)]
+    #[error("{dir}knots of a closed direction must be periodic: the spacing knots[{j1}] - knots[{i}] = {d1} must equal knots[{j2}] - knots[{i2}] = {d2}", j1 = i + 1, j2 = i2 + 1, d1 = Num(*d1), d2 = Num(*d2))]
     NotPeriodic {
         /// Direction prefix.
         dir: String,
@@ -144,7 +144,7 @@ pub enum Error {
         d2: f64,
     },
     /// A parameter outside its direction's domain.
-    #[error("{name} = {value} at {at} is outside the {dir}domain [{lo}, {hi}]")]
+    #[error("{name} = {value} at {at} is outside the {dir}domain [{lo}, {hi}]", value = Num(*value), lo = Num(*lo), hi = Num(*hi))]
     OutsideDomain {
         /// Parameter name, `u`, `v`, `w` or `t`.
         name: &'static str,
@@ -187,6 +187,30 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
+}
+
+/// A number in an error message: plain decimals for ordinary magnitudes
+/// (`0.5`, `3`), scientific notation for tiny or huge ones (`-1e-9`).
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        let a = x.abs();
+        if x.is_finite() && x != 0.0 && !(1e-4..1e16).contains(&a) {
+            write!(f, "{x:e}")
+        } else {
+            write!(f, "{x}")
+        }
+    }
+}
+
+/// Formats a shape as Python prints it: `(5, 5, 3)`, `(4,)`.
+pub fn fmt_shape(shape: &[usize]) -> String {
+    match shape {
+        [one] => format!("({one},)"),
+        _ => format!("({})", shape.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")),
+    }
 }
 
 /// Formats a flat position in a C-ordered array of `shape` as `[i, j, k]`.

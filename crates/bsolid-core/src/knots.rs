@@ -129,6 +129,40 @@ pub fn periodic_uniform(n: usize, degree: usize) -> Vec<f64> {
     (0..n + 2 * degree + 1).map(|i| (i as f64 - degree as f64) / n as f64).collect()
 }
 
+fn check_counts(n: i64, degree: i64) -> Result<(usize, usize)> {
+    if degree < 0 {
+        return Err(Error::NegativeDegree { dir: String::new(), degree });
+    }
+    if n < degree + 1 {
+        return Err(Error::DegreeTooHigh { dir: String::new(), degree, needed: degree + 1, n: n.max(0) as usize });
+    }
+    Ok((n as usize, degree as usize))
+}
+
+/// The default knot vector for `n` control points of degree `degree`:
+/// [`periodic_uniform`] when `closed`, else [`clamped_uniform`].
+///
+/// # Errors
+/// A negative degree, or fewer than `degree + 1` control points.
+pub fn generate(n: i64, degree: i64, closed: bool) -> Result<Vec<f64>> {
+    let (n, p) = check_counts(n, degree)?;
+    Ok(if closed { periodic_uniform(n, p) } else { clamped_uniform(n, p) })
+}
+
+/// [`validate`] (or [`validate_periodic`] when `closed`) for counts as they
+/// come from a user, negative ones included.
+///
+/// # Errors
+/// A negative degree, too few control points, or any knot rule broken.
+pub fn check(knots: &[f64], n: i64, degree: i64, closed: bool) -> Result<()> {
+    let (n, p) = check_counts(n, degree)?;
+    if closed {
+        validate_periodic("", knots, n, p)
+    } else {
+        validate("", knots, n, p)
+    }
+}
+
 /// The knot span of `t` for a spline with `n` control points of degree
 /// `degree`: the index `s` in `[degree, n - 1]` with `knots[s] <= t < knots[s + 1]`,
 /// and at the right end of the domain (`t == knots[n]`) the last non-empty span.

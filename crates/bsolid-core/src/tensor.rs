@@ -14,7 +14,7 @@
 use rayon::prelude::*;
 
 use crate::basis::{basis_funs, ders_basis_funs, BasisScratch};
-use crate::error::{check_finite, index_of, Error, Result};
+use crate::error::{check_finite, fmt_shape, index_of, Error, Result};
 use crate::knots::{clamped_uniform, find_span, periodic_uniform, validate, validate_periodic};
 
 /// Parameter names by direction.
@@ -171,7 +171,7 @@ impl TensorSpline {
         if input.control_points.len() != count {
             return Err(Error::Invalid {
                 param: "control_points".into(),
-                message: format!("has {} values, but its shape {:?} needs {count}", input.control_points.len(), shape),
+                message: format!("has {} values, but its shape {} needs {count}", input.control_points.len(), fmt_shape(shape)),
             });
         }
         check_finite("control_points", input.control_points, shape)?;
@@ -183,7 +183,7 @@ impl TensorSpline {
                 if wshape != net_shape {
                     return Err(Error::Shape {
                         param: "weights".into(),
-                        expected: format!("the control net's shape {net_shape:?}"),
+                        expected: format!("the control net's shape {}", fmt_shape(net_shape)),
                         got: wshape.to_vec(),
                     });
                 }

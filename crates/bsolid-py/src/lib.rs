@@ -156,42 +156,23 @@ fn basis_function<'py>(
     to_array(py, out, vec![n])
 }
 
-/// Knot vectors the core generates.
+/// The default knot vector: clamped uniform on [0, 1], or uniform periodic when closed.
 #[pyfunction]
-fn clamped_uniform_knots(n: i64, degree: i64) -> PyResult<Vec<f64>> {
-    if degree < 0 || n < degree + 1 {
-        return Err(PyValueError::new_err(format!("clamped knots need 0 <= degree < n, got n = {n}, degree = {degree}")));
-    }
-    Ok(bsolid_core::knots::clamped_uniform(n as usize, degree as usize))
-}
-
-/// The uniform periodic knot vector for a closed direction.
-#[pyfunction]
-fn periodic_uniform_knots(n: i64, degree: i64) -> PyResult<Vec<f64>> {
-    if degree < 0 || n < degree + 1 {
-        return Err(PyValueError::new_err(format!("periodic knots need 0 <= degree < n, got n = {n}, degree = {degree}")));
-    }
-    Ok(bsolid_core::knots::periodic_uniform(n as usize, degree as usize))
+fn default_knots(n: i64, degree: i64, closed: bool) -> PyResult<Vec<f64>> {
+    bsolid_core::knots::generate(n, degree, closed).map_err(value_error)
 }
 
 /// Checks a knot vector; raises ValueError naming the rule broken.
 #[pyfunction]
-#[pyo3(signature = (knots, n, degree, closed=false))]
-fn validate_knots(knots: Vec<f64>, n: usize, degree: usize, closed: bool) -> PyResult<()> {
-    let r = if closed {
-        bsolid_core::knots::validate_periodic("", &knots, n, degree)
-    } else {
-        bsolid_core::knots::validate("", &knots, n, degree)
-    };
-    r.map_err(value_error)
+fn validate_knots(knots: Vec<f64>, n: i64, degree: i64, closed: bool) -> PyResult<()> {
+    bsolid_core::knots::check(&knots, n, degree, closed).map_err(value_error)
 }
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTensorSpline>()?;
     m.add_function(wrap_pyfunction!(basis_function, m)?)?;
-    m.add_function(wrap_pyfunction!(clamped_uniform_knots, m)?)?;
-    m.add_function(wrap_pyfunction!(periodic_uniform_knots, m)?)?;
+    m.add_function(wrap_pyfunction!(default_knots, m)?)?;
     m.add_function(wrap_pyfunction!(validate_knots, m)?)?;
     m.add("MAX_DERIV", bsolid_core::tensor::MAX_DERIV)?;
     Ok(())
