@@ -179,6 +179,14 @@ pub enum Error {
         /// The value received.
         value: i64,
     },
+    /// A result that does not fit in float64 (inputs valid, but too extreme).
+    #[error("{what} overflows float64 at {at}: the result is not finite (control points, weights or knot spacing too extreme)")]
+    Overflow {
+        /// What was computed, e.g. `evaluate`.
+        what: &'static str,
+        /// Where, e.g. `params[3]`.
+        at: String,
+    },
     /// Anything else, with the argument named.
     #[error("{param} {message}")]
     Invalid {

@@ -212,7 +212,7 @@ impl TensorSpline {
             net: Vec::new(),
             stride: 0,
         };
-        spline.build_net();
+        spline.build_net()?;
         Ok(spline)
     }
 
@@ -264,10 +264,24 @@ impl TensorSpline {
     }
 
     /// Fills the homogeneous wrapped net from the user's data.
-    fn build_net(&mut self) {
+    ///
+    /// The weights are multiplied by one power of two that centres their range
+    /// on 1 (a rational spline does not change when all weights are scaled
+    /// alike, and a power of two scales exactly), so that `w P` overflows or
+    /// underflows only for inputs that float64 cannot carry at all; those are
+    /// rejected.
+    fn build_net(&mut self) -> Result<()> {
         let rational = self.weights.is_some();
         let dim = self.dim;
         let stride = if rational { dim + 1 } else { dim };
+        let scale = match &self.weights {
+            Some(w) => {
+                let (lo, hi) = w.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+                let k = (-(lo.log2() + hi.log2()) / 2.0).round().clamp(-1000.0, 1000.0) as i32;
+                2f64.powi(k)
+            }
+            None => 1.0,
+        };
         let [n1, n2, n3] = [self.dirs[0].n_net(), self.dirs[1].n_net(), self.dirs[2].n_net()];
         let [m1, m2, m3] = [self.dirs[0].n, self.dirs[1].n, self.dirs[2].n];
         let mut net = vec![0.0; n1 * n2 * n3 * stride];
@@ -277,18 +291,29 @@ impl TensorSpline {
                     // wrapped index into the user's net
                     let src = ((i % m1) * m2 + (j % m2)) * m3 + (k % m3);
                     let dst = ((i * n2 + j) * n3 + k) * stride;
-                    let w = self.weights.as_ref().map_or(1.0, |w| w[src]);
+                    let w = self.weights.as_ref().map_or(1.0, |w| w[src] * scale);
                     for c in 0..dim {
                         net[dst + c] = w * self.control_points[src * dim + c];
                     }
                     if rational {
                         net[dst + dim] = w;
                     }
+                    if !net[dst..dst + stride].iter().all(|x| x.is_finite()) || (rational && !(w > 0.0)) {
+                        let shape: Vec<usize> = self.directions().iter().map(|d| d.n).collect();
+                        return Err(Error::Invalid {
+                            param: "weights".into(),
+                            message: format!(
+                                "and control points do not fit in float64 together: weight * point overflows or the weight underflows at {}",
+                                index_of(src, &shape)
+                            ),
+                        });
+                    }
                 }
             }
         }
         self.net = net;
         self.stride = stride;
+        Ok(())
     }
 
     /// Number of parametric directions (1, 2 or 3).
@@ -374,7 +399,7 @@ impl TensorSpline {
     /// A parameter that is not finite or outside its direction's domain.
     pub fn evaluate(&self, params: &[f64]) -> Result<Vec<f64>> {
         self.check_params(params)?;
-        Ok(self.scattered(params, &DerivSet::value(self.is_rational())))
+        self.scattered(params, &DerivSet::value(self.is_rational()), "evaluate")
     }
 
     /// The mixed partial derivative `d^(a+b+c) r / du^a dv^b dw^c` at each row of
@@ -389,7 +414,7 @@ impl TensorSpline {
     pub fn derivative(&self, params: &[f64], deriv: &[i64]) -> Result<Vec<f64>> {
         let m = self.check_deriv(deriv)?;
         self.check_params(params)?;
-        Ok(self.scattered(params, &DerivSet::derivative(m, self.is_rational())))
+        self.scattered(params, &DerivSet::derivative(m, self.is_rational()), "derivative")
     }
 
     /// The Jacobian `J[i][j] = d x_i / d u_j` at each row of `params`:
@@ -399,7 +424,7 @@ impl TensorSpline {
     /// A bad parameter.
     pub fn jacobian(&self, params: &[f64]) -> Result<Vec<f64>> {
         self.check_params(params)?;
-        Ok(self.scattered(params, &DerivSet::jacobian(self.ndir, self.is_rational())))
+        self.scattered(params, &DerivSet::jacobian(self.ndir, self.is_rational()), "jacobian")
     }
 
     /// Points (or one mixed derivative) on the tensor grid `grids[0] x grids[1] x ...`,
@@ -435,34 +460,46 @@ impl TensorSpline {
         let zero = [0.0];
         let mut g3: [&[f64]; 3] = [&zero, &zero, &zero];
         g3[..self.ndir].copy_from_slice(grids);
-        Ok(self.grid(g3, &set))
+        self.grid(g3, &set)
     }
 
     // ----- kernels -------------------------------------------------------
 
     /// Scattered evaluation of the outputs of `set` at every parameter row.
-    fn scattered(&self, params: &[f64], set: &DerivSet) -> Vec<f64> {
+    ///
+    /// Each chunk checks its own output while it is in cache; a non-finite
+    /// value (possible only for extreme but valid input) is an error, never a
+    /// returned NaN.
+    fn scattered(&self, params: &[f64], set: &DerivSet, what: &'static str) -> Result<Vec<f64>> {
         let nd = self.ndir;
         let npts = params.len() / nd;
         let per_point = set.outputs.len() * self.dim;
         let mut out = vec![0.0; npts * per_point];
         if npts == 0 {
-            return out;
+            return Ok(out);
         }
-        out.par_chunks_mut(CHUNK * per_point)
+        let bad = out
+            .par_chunks_mut(CHUNK * per_point)
             .zip(params.par_chunks(CHUNK * nd))
-            .for_each_init(
+            .enumerate()
+            .map_init(
                 || PointScratch::new(self, set),
-                |s, (o, p)| {
+                |s, (chunk, (o, p))| {
                     for (row, t) in p.chunks_exact(nd).enumerate() {
                         let mut t3 = [0.0; 3];
                         t3[..nd].copy_from_slice(t);
                         self.point(t3, set, s);
                         set.finish(&s.hom, self.stride, self.dim, self.is_rational(), &mut s.res, &mut o[row * per_point..(row + 1) * per_point]);
                     }
+                    o.iter().position(|x| !x.is_finite()).map(|k| chunk * CHUNK + k / per_point)
                 },
-            );
-        out
+            )
+            .flatten()
+            .min();
+        match bad {
+            None => Ok(out),
+            Some(row) => Err(Error::Overflow { what, at: format!("params[{row}]") }),
+        }
     }
 
     /// Homogeneous derivatives of every multi-index of `set` at one point, into `s.hom`.
@@ -507,8 +544,8 @@ impl TensorSpline {
         }
     }
 
-    /// Separable grid evaluation.
-    fn grid(&self, grids: [&[f64]; 3], set: &DerivSet) -> Vec<f64> {
+    /// Separable grid evaluation; like [`Self::scattered`], a non-finite result is an error.
+    fn grid(&self, grids: [&[f64]; 3], set: &DerivSet) -> Result<Vec<f64>> {
         let c = self.stride;
         let dim = self.dim;
         let rational = self.is_rational();
@@ -516,14 +553,14 @@ impl TensorSpline {
         let per_point = set.outputs.len() * dim;
         let mut out = vec![0.0; mu * mv * mw * per_point];
         if out.is_empty() {
-            return out;
+            return Ok(out);
         }
         // One basis matrix per direction and derivative order: spans[d][a], vals[d][(a * (max+1) + k) * (p+1) + i].
         let mats: Vec<BasisMatrix> = (0..3).map(|d| BasisMatrix::new(&self.dirs[d], grids[d], set.max[d])).collect();
         let [n2, n3] = [self.dirs[1].n_net(), self.dirs[2].n_net()];
         let [p, q, r] = [self.dirs[0].degree, self.dirs[1].degree, self.dirs[2].degree];
         let nset = set.indices.len();
-        out.par_chunks_mut(mv * mw * per_point).enumerate().for_each_init(
+        let bad = out.par_chunks_mut(mv * mw * per_point).enumerate().map_init(
             || {
                 (
                     vec![0.0; n2 * n3 * c],       // t1: net contracted along u
@@ -586,9 +623,20 @@ impl TensorSpline {
                         set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
                     }
                 }
+                o.iter().position(|x| !x.is_finite()).map(|k| (a, k / per_point))
             },
-        );
-        out
+        )
+        .flatten()
+        .min();
+        match bad {
+            None => Ok(out),
+            Some((a, k)) => {
+                let (b, g) = (k / mw, k % mw);
+                let idx = [a, b, g];
+                let at = (0..self.ndir).map(|d| format!("{}[{}]", PARAM_NAMES[d], idx[d])).collect::<Vec<_>>().join(", ");
+                Err(Error::Overflow { what: "evaluate_grid", at })
+            }
+        }
     }
 }
 
