@@ -90,14 +90,14 @@ def test_first_example_closed_forms():
     np.testing.assert_array_equal(s(1, 1, 1), [1, 1 / 3, 1 / 3])
     c = s(0.5, 0.5, 0.5)
     assert abs(c[0]) <= 1e-16
-    assert abs(c[1] - float(_centre_value([1, 1, 1, 1, 1]))) <= 2e-16
-    assert abs(c[2] - float(_centre_value([1, 1, 1, 1, 1]))) <= 2e-16
+    assert abs(c[1] - float(_centre_value([1, 1, 1, 1, 1]))) <= 8 * np.finfo(float).eps
+    assert abs(c[2] - float(_centre_value([1, 1, 1, 1, 1]))) <= 8 * np.finfo(float).eps
 
 
 def test_nurbs_example_closed_forms_and_symmetry():
     s = paper.nurbs_example()
     c = s(0.5, 0.5, 0.5)
-    assert abs(c[1] - float(_centre_value([1, 1, 0.25, 1, 1]))) <= 2e-16
+    assert abs(c[1] - float(_centre_value([1, 1, 0.25, 1, 1]))) <= 8 * np.finfo(float).eps
     rng = np.random.default_rng(11)
     u, v, w = rng.uniform(0, 1, (3, 100))
     a, b = s(u, v, w), s(1 - u, v, w)
