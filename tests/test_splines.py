@@ -67,6 +67,22 @@ def test_mixed_derivatives_of_polynomial_against_scipy(s, seed):
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-10 * max(1.0, np.abs(want).max()))
 
 
+@pytest.mark.parametrize("dim", [4, 5, 7])
+def test_high_physical_dimension_against_scipy(dim):
+    """Strides above 4 take the generic kernels; compare values, derivatives and grids."""
+    rng = np.random.default_rng(dim)
+    s = bsolid.BSplineSurface(rng.normal(size=(5, 4, dim)), degree=(2, 3), weights=rng.uniform(0.5, 2, (5, 4)))
+    num, den = scipy_reference(s)
+    x = rng.uniform(0, 1, (50, 2))
+    np.testing.assert_allclose(s.evaluate(x), num(x) / den(x)[:, None], rtol=0, atol=1e-13)
+    a, w = num(x), den(x)[:, None]
+    a_u, w_u = num(x, nu=(1, 0)), den(x, nu=(1, 0))[:, None]
+    np.testing.assert_allclose(s.derivative(x, (1, 0)), (a_u * w - a * w_u) / w**2, rtol=0, atol=1e-11)
+    g = np.linspace(0, 1, 7)
+    mesh = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
+    np.testing.assert_allclose(s.evaluate_grid(g, g).reshape(-1, dim), s.evaluate(mesh), rtol=0, atol=1e-13)
+
+
 def test_exact_circle_from_quadratic_rational_arcs():
     """A full circle of four 90-degree rational quadratic arcs (weights 1, sqrt(2)/2)
     sits at radius 1 to a few ulps (closed form)."""
@@ -165,7 +181,9 @@ def test_jacobian_is_the_first_derivatives(s, seed):
     for d in range(nd):
         nu = [0] * nd
         nu[d] = 1
-        np.testing.assert_array_equal(J[:, :, d], s.derivative(xx, nu if nd > 1 else 1))
+        # equal up to rounding: the two paths compute the basis with A2.2 or A2.3
+        want = s.derivative(xx, nu if nd > 1 else 1)
+        np.testing.assert_allclose(J[:, :, d], want, rtol=0, atol=1e-14 * max(1.0, np.abs(want).max()))
 
 
 @given(splines(max_degree=3), st.integers(0, 2**32 - 1))

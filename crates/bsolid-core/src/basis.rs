@@ -45,6 +45,28 @@ pub fn basis_funs(knots: &[f64], span: usize, degree: usize, t: f64, s: &mut Bas
     }
 }
 
+/// [`basis_funs`] with the reciprocals of its denominators given: `inv` holds
+/// `1 / (knots[span+r+1] - knots[span+1+r-j])` for `j = 1..=degree`, `r < j`, in
+/// that order. The same recurrence with products instead of divisions.
+#[inline]
+pub fn basis_funs_inv(knots: &[f64], span: usize, degree: usize, t: f64, inv: &[f64], s: &mut BasisScratch, out: &mut [f64]) {
+    debug_assert_eq!(s.degree, degree);
+    out[0] = 1.0;
+    let mut k = 0;
+    for j in 1..=degree {
+        s.left[j] = t - knots[span + 1 - j];
+        s.right[j] = knots[span + j] - t;
+        let mut saved = 0.0;
+        for r in 0..j {
+            let temp = out[r] * inv[k];
+            k += 1;
+            out[r] = saved + s.right[r + 1] * temp;
+            saved = s.left[j - r] * temp;
+        }
+        out[j] = saved;
+    }
+}
+
 /// The non-zero basis functions on span `span` and their derivatives up to
 /// order `nd` at `t` (Piegl & Tiller A2.3).
 ///

@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use crate::basis::{basis_funs, ders_basis_funs, BasisScratch};
+use crate::basis::{basis_funs_inv, ders_basis_funs, BasisScratch};
 use crate::error::{check_finite, fmt_shape, index_of, Error, Result};
 use crate::knots::{clamped_uniform, find_span, periodic_uniform, validate, validate_periodic};
 
@@ -34,11 +34,18 @@ pub struct Direction {
     knots: Vec<f64>,
     n: usize,
     closed: bool,
+    /// Reciprocal knot differences of Cox-de Boor, per span (see [`inverse_differences`]).
+    inv: Vec<f64>,
 }
 
 impl Direction {
+    fn new(degree: usize, knots: Vec<f64>, n: usize, closed: bool) -> Self {
+        let n_net = if closed { n + degree } else { n };
+        let inv = inverse_differences(&knots, n_net, degree);
+        Self { degree, knots, n, closed, inv }
+    }
     fn trivial() -> Self {
-        Self { degree: 0, knots: vec![0.0, 1.0], n: 1, closed: false }
+        Self::new(0, vec![0.0, 1.0], 1, false)
     }
     /// The degree.
     pub fn degree(&self) -> usize {
@@ -71,6 +78,40 @@ impl Direction {
     fn span(&self, t: f64) -> usize {
         find_span(&self.knots, self.n_net(), self.degree, t)
     }
+    /// The reciprocal knot differences of span `span`.
+    fn inv_row(&self, span: usize) -> &[f64] {
+        let tri = self.degree * (self.degree + 1) / 2;
+        &self.inv[(span - self.degree) * tri..(span - self.degree + 1) * tri]
+    }
+    /// The non-zero basis values at `t` on `span` (A2.2 with the divisions
+    /// replaced by products with the precomputed reciprocals).
+    #[inline]
+    fn basis_into(&self, span: usize, t: f64, s: &mut BasisScratch, out: &mut [f64]) {
+        basis_funs_inv(&self.knots, span, self.degree, t, self.inv_row(span), s, out);
+    }
+}
+
+/// For every span `s` in `[p, n - 1]` the `p (p + 1) / 2` reciprocals
+/// `1 / (t_{s+r+1} - t_{s+1-j+r})`, `j = 1..=p`, `r < j`: the denominators of
+/// Piegl & Tiller A2.2, which depend on the knots only. Empty spans (never
+/// evaluated) get zeros.
+fn inverse_differences(knots: &[f64], n: usize, p: usize) -> Vec<f64> {
+    let tri = p * (p + 1) / 2;
+    let mut inv = vec![0.0; (n - p) * tri];
+    for s in p..n {
+        if !(knots[s] < knots[s + 1]) {
+            continue;
+        }
+        let row = &mut inv[(s - p) * tri..(s - p + 1) * tri];
+        let mut k = 0;
+        for j in 1..=p {
+            for r in 0..j {
+                row[k] = 1.0 / (knots[s + r + 1] - knots[s + 1 + r - j]);
+                k += 1;
+            }
+        }
+    }
+    inv
 }
 
 /// Everything needed to build a spline, as it comes from a user.
@@ -260,7 +301,7 @@ impl TensorSpline {
             None if closed => periodic_uniform(n, p),
             None => clamped_uniform(n, p),
         };
-        Ok(Direction { degree: p, knots, n, closed })
+        Ok(Direction::new(p, knots, n, closed))
     }
 
     /// Fills the homogeneous wrapped net from the user's data.
@@ -356,16 +397,20 @@ impl TensorSpline {
                 message: format!("must have {nd} values per point, got {} values", params.len()),
             });
         }
-        let domains: Vec<(f64, f64)> = self.directions().iter().map(Direction::domain).collect();
-        for (k, &t) in params.iter().enumerate() {
-            let d = k % nd;
-            let (lo, hi) = domains[d];
-            if !(lo <= t && t <= hi) {
-                let at = if nd == 1 { format!("params[{}]", k) } else { format!("params[{}, {}]", k / nd, d) };
-                if !t.is_finite() {
-                    return Err(Error::NonFinite { param: PARAM_NAMES[d].into(), at, value: t });
+        let mut domains = [(0.0, 0.0); 3];
+        for (d, dir) in self.directions().iter().enumerate() {
+            domains[d] = dir.domain();
+        }
+        for (row, t) in params.chunks_exact(nd).enumerate() {
+            for (d, &x) in t.iter().enumerate() {
+                let (lo, hi) = domains[d];
+                if !(lo <= x && x <= hi) {
+                    let at = if nd == 1 { format!("params[{row}]") } else { format!("params[{row}, {d}]") };
+                    if !x.is_finite() {
+                        return Err(Error::NonFinite { param: PARAM_NAMES[d].into(), at, value: x });
+                    }
+                    return Err(Error::OutsideDomain { name: PARAM_NAMES[d], at, value: x, dir: dir_prefix(nd, d), lo, hi });
                 }
-                return Err(Error::OutsideDomain { name: PARAM_NAMES[d], at, value: t, dir: dir_prefix(nd, d), lo, hi });
             }
         }
         Ok(())
@@ -510,35 +555,78 @@ impl TensorSpline {
             let p = dir.degree;
             spans[d] = dir.span(t[d]);
             if set.max[d] == 0 {
-                basis_funs(&dir.knots, spans[d], p, t[d], &mut s.basis[d], &mut s.ders[d][..p + 1]);
+                dir.basis_into(spans[d], t[d], &mut s.basis[d], &mut s.ders[d][..p + 1]);
             } else {
                 ders_basis_funs(&dir.knots, spans[d], p, t[d], set.max[d], &mut s.basis[d], &mut s.ders[d]);
             }
         }
         let [p, q, r] = [self.dirs[0].degree, self.dirs[1].degree, self.dirs[2].degree];
-        let (n2, n3) = (self.dirs[1].n_net(), self.dirs[2].n_net());
         let c = self.stride;
-        let (i0, j0, k0) = (spans[0] - p, spans[1] - q, spans[2] - r);
+        let first = [spans[0] - p, spans[1] - q, spans[2] - r];
         for (mi, m) in set.indices.iter().enumerate() {
             let nu = &s.ders[0][m[0] * (p + 1)..(m[0] + 1) * (p + 1)];
             let nv = &s.ders[1][m[1] * (q + 1)..(m[1] + 1) * (q + 1)];
             let nw = &s.ders[2][m[2] * (r + 1)..(m[2] + 1) * (r + 1)];
             let acc = &mut s.hom[mi * c..(mi + 1) * c];
-            acc.fill(0.0);
-            for (i, &bu) in nu.iter().enumerate() {
-                for (j, &bv) in nv.iter().enumerate() {
-                    let base = (((i0 + i) * n2 + (j0 + j)) * n3 + k0) * c;
-                    let row = &self.net[base..base + (r + 1) * c];
-                    s.tmp.fill(0.0);
-                    for (k, &bw) in nw.iter().enumerate() {
-                        for (t, &x) in s.tmp.iter_mut().zip(&row[k * c..(k + 1) * c]) {
-                            *t += bw * x;
-                        }
+            // The stride (dim, or dim + 1 when rational) as a constant lets the
+            // compiler keep the accumulators in registers and vectorise.
+            match c {
+                1 => self.contract::<1>(first, nu, nv, nw, acc),
+                2 => self.contract::<2>(first, nu, nv, nw, acc),
+                3 => self.contract::<3>(first, nu, nv, nw, acc),
+                4 => self.contract::<4>(first, nu, nv, nw, acc),
+                _ => self.contract_dyn(first, nu, nv, nw, acc, &mut s.tmp),
+            }
+        }
+    }
+
+    /// `acc = sum_ijk nu[i] nv[j] nw[k] P[first + (i, j, k)]`, innermost over the
+    /// contiguous w-run of the net, factored so that each level multiplies once.
+    #[inline(always)]
+    fn contract<const C: usize>(&self, first: [usize; 3], nu: &[f64], nv: &[f64], nw: &[f64], acc: &mut [f64]) {
+        let (n2, n3) = (self.dirs[1].n_net(), self.dirs[2].n_net());
+        let run = nw.len() * C;
+        let mut a = [0.0; C];
+        for (i, &bu) in nu.iter().enumerate() {
+            let mut aj = [0.0; C];
+            for (j, &bv) in nv.iter().enumerate() {
+                let base = (((first[0] + i) * n2 + first[1] + j) * n3 + first[2]) * C;
+                let row = &self.net[base..base + run];
+                let mut ak = [0.0; C];
+                for (x, &bw) in row.chunks_exact(C).zip(nw) {
+                    for cc in 0..C {
+                        ak[cc] += bw * x[cc];
                     }
-                    let buv = bu * bv;
-                    for (a, &t) in acc.iter_mut().zip(&s.tmp) {
-                        *a += buv * t;
+                }
+                for cc in 0..C {
+                    aj[cc] += bv * ak[cc];
+                }
+            }
+            for cc in 0..C {
+                a[cc] += bu * aj[cc];
+            }
+        }
+        acc.copy_from_slice(&a);
+    }
+
+    /// [`Self::contract`] for any stride.
+    fn contract_dyn(&self, first: [usize; 3], nu: &[f64], nv: &[f64], nw: &[f64], acc: &mut [f64], tmp: &mut [f64]) {
+        let (n2, n3) = (self.dirs[1].n_net(), self.dirs[2].n_net());
+        let c = self.stride;
+        acc.fill(0.0);
+        for (i, &bu) in nu.iter().enumerate() {
+            for (j, &bv) in nv.iter().enumerate() {
+                let base = (((first[0] + i) * n2 + first[1] + j) * n3 + first[2]) * c;
+                let row = &self.net[base..base + nw.len() * c];
+                tmp.fill(0.0);
+                for (x, &bw) in row.chunks_exact(c).zip(nw) {
+                    for (t, &y) in tmp.iter_mut().zip(x) {
+                        *t += bw * y;
                     }
+                }
+                let buv = bu * bv;
+                for (a, &t) in acc.iter_mut().zip(tmp.iter()) {
+                    *a += buv * t;
                 }
             }
         }
@@ -560,12 +648,16 @@ impl TensorSpline {
         let [n2, n3] = [self.dirs[1].n_net(), self.dirs[2].n_net()];
         let [p, q, r] = [self.dirs[0].degree, self.dirs[1].degree, self.dirs[2].degree];
         let nset = set.indices.len();
+        // A single multi-index with a single output (a value, or one derivative of a
+        // polynomial spline) needs no quotient-rule table: contract and divide in place.
+        let fused = nset == 1 && set.outputs.len() == 1 && c <= 4;
+        let hom_len = if fused { 0 } else { nset * mv * mw * c };
         let bad = out.par_chunks_mut(mv * mw * per_point).enumerate().map_init(
             || {
                 (
                     vec![0.0; n2 * n3 * c],       // t1: net contracted along u
                     vec![0.0; mv * n3 * c],       // t2: then along v
-                    vec![0.0; nset * mv * mw * c], // hom: then along w, per multi-index
+                    vec![0.0; hom_len],            // hom: then along w, per multi-index
                     vec![0.0; nset * c],
                     vec![0.0; nset * dim],
                 )
@@ -596,6 +688,16 @@ impl TensorSpline {
                         }
                     }
                     // w: hom[mi, b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]
+                    if fused {
+                        // one multi-index, one output: contract and finish straight into `o`
+                        match c {
+                            1 => fused_w::<1>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
+                            2 => fused_w::<2>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
+                            3 => fused_w::<3>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
+                            _ => fused_w::<4>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
+                        }
+                        continue;
+                    }
                     for bi in 0..mv {
                         for g in 0..mw {
                             let sw = mats[2].spans[g];
@@ -612,15 +714,16 @@ impl TensorSpline {
                         }
                     }
                 }
-                let _ = r;
-                for bi in 0..mv {
-                    for g in 0..mw {
-                        for mi in 0..nset {
-                            let base = (mi * mv * mw + bi * mw + g) * c;
-                            pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
+                if !fused {
+                    for bi in 0..mv {
+                        for g in 0..mw {
+                            for mi in 0..nset {
+                                let base = (mi * mv * mw + bi * mw + g) * c;
+                                pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
+                            }
+                            let off = (bi * mw + g) * per_point;
+                            set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
                         }
-                        let off = (bi * mw + g) * per_point;
-                        set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
                     }
                 }
                 o.iter().position(|x| !x.is_finite()).map(|k| (a, k / per_point))
@@ -635,6 +738,38 @@ impl TensorSpline {
                 let idx = [a, b, g];
                 let at = (0..self.ndir).map(|d| format!("{}[{}]", PARAM_NAMES[d], idx[d])).collect::<Vec<_>>().join(", ");
                 Err(Error::Overflow { what: "evaluate_grid", at })
+            }
+        }
+    }
+}
+
+/// The last (w) stage of a grid for one u-index: for every (v, w) grid point
+/// `acc = sum_k Bw[g, k] t2[b, sw - r + k, :]`, then the point itself (divided by
+/// its weight when rational) written to `o`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn fused_w<const C: usize>(t2: &[f64], bw: &BasisMatrix, order: usize, mv: usize, n3: usize, r: usize, dim: usize, rational: bool, o: &mut [f64]) {
+    let mw = bw.spans.len();
+    for bi in 0..mv {
+        let row = &t2[bi * n3 * C..(bi + 1) * n3 * C];
+        let out_row = &mut o[bi * mw * dim..(bi + 1) * mw * dim];
+        for (g, dst) in out_row.chunks_exact_mut(dim).enumerate() {
+            let sw = bw.spans[g];
+            let b = bw.row(g, order);
+            let src = &row[(sw - r) * C..(sw + 1) * C];
+            let mut acc = [0.0; C];
+            for (x, &bk) in src.chunks_exact(C).zip(b) {
+                for cc in 0..C {
+                    acc[cc] += bk * x[cc];
+                }
+            }
+            if rational {
+                let inv = 1.0 / acc[dim.min(C - 1)];
+                for (d, a) in dst.iter_mut().zip(&acc) {
+                    *d = a * inv;
+                }
+            } else {
+                dst.copy_from_slice(&acc[..dim]);
             }
         }
     }
