@@ -2,6 +2,8 @@
 //! on a 20 x 20 x 20 cubic NURBS solid (seeded random net, non-uniform knots,
 //! weights in [0.5, 2]). Throughput is reported in points per second.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
 use bsolid_core::{SplineInput, TensorSpline};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
@@ -55,14 +57,20 @@ fn bench(c: &mut Criterion) {
     for &n in &[100_000usize, 1_000_000] {
         let params: Vec<f64> = (0..n * 3).map(|_| rng.next()).collect();
         group.throughput(Throughput::Elements(n as u64));
-        group.bench_with_input(BenchmarkId::new("scattered", n), &params, |b, p| b.iter(|| black_box(solid.evaluate(p).expect("in domain"))));
+        group.bench_with_input(BenchmarkId::new("scattered", n), &params, |b, p| {
+            b.iter(|| black_box(solid.evaluate(p).expect("in domain")))
+        });
         if n == 100_000 {
-            group.bench_with_input(BenchmarkId::new("jacobian", n), &params, |b, p| b.iter(|| black_box(solid.jacobian(p).expect("in domain"))));
+            group.bench_with_input(BenchmarkId::new("jacobian", n), &params, |b, p| {
+                b.iter(|| black_box(solid.jacobian(p).expect("in domain")))
+            });
         }
     }
     let g: Vec<f64> = (0..100).map(|i| f64::from(i) / 99.0).collect();
     group.throughput(Throughput::Elements(1_000_000));
-    group.bench_function("grid-100^3", |b| b.iter(|| black_box(solid.evaluate_grid(&[&g, &g, &g], None).expect("in domain"))));
+    group.bench_function("grid-100^3", |b| {
+        b.iter(|| black_box(solid.evaluate_grid(&[&g, &g, &g], None).expect("in domain")))
+    });
     group.finish();
 }
 

@@ -20,7 +20,13 @@ impl BasisScratch {
     /// Work space for degree `degree`.
     pub fn new(degree: usize) -> Self {
         let p1 = degree + 1;
-        Self { degree, left: vec![0.0; p1], right: vec![0.0; p1], ndu: vec![0.0; p1 * p1], a: vec![0.0; 2 * p1] }
+        Self {
+            degree,
+            left: vec![0.0; p1],
+            right: vec![0.0; p1],
+            ndu: vec![0.0; p1 * p1],
+            a: vec![0.0; 2 * p1],
+        }
     }
 }
 
@@ -29,7 +35,14 @@ impl BasisScratch {
 ///
 /// `span` must satisfy `knots[span] < knots[span + 1]` with `degree` knots on
 /// either side; then every denominator is at least `knots[span+1] - knots[span]`.
-pub fn basis_funs(knots: &[f64], span: usize, degree: usize, t: f64, s: &mut BasisScratch, out: &mut [f64]) {
+pub fn basis_funs(
+    knots: &[f64],
+    span: usize,
+    degree: usize,
+    t: f64,
+    s: &mut BasisScratch,
+    out: &mut [f64],
+) {
     debug_assert_eq!(s.degree, degree);
     out[0] = 1.0;
     for j in 1..=degree {
@@ -49,7 +62,15 @@ pub fn basis_funs(knots: &[f64], span: usize, degree: usize, t: f64, s: &mut Bas
 /// `1 / (knots[span+r+1] - knots[span+1+r-j])` for `j = 1..=degree`, `r < j`, in
 /// that order. The same recurrence with products instead of divisions.
 #[inline]
-pub fn basis_funs_inv(knots: &[f64], span: usize, degree: usize, t: f64, inv: &[f64], s: &mut BasisScratch, out: &mut [f64]) {
+pub fn basis_funs_inv(
+    knots: &[f64],
+    span: usize,
+    degree: usize,
+    t: f64,
+    inv: &[f64],
+    s: &mut BasisScratch,
+    out: &mut [f64],
+) {
     debug_assert_eq!(s.degree, degree);
     out[0] = 1.0;
     let mut k = 0;
@@ -118,10 +139,15 @@ pub fn ders_basis_funs(
                 d = s.a[s2 * p1] * ndu[rk * p1 + pk];
             }
             let j1 = if rk >= -1 { 1 } else { (-rk) as usize };
-            let j2 = if r as isize - 1 <= pk as isize { k - 1 } else { p - r };
+            let j2 = if r as isize - 1 <= pk as isize {
+                k - 1
+            } else {
+                p - r
+            };
             for j in j1..=j2 {
                 let idx = (rk + j as isize) as usize;
-                s.a[s2 * p1 + j] = (s.a[s1 * p1 + j] - s.a[s1 * p1 + j - 1]) / ndu[(pk + 1) * p1 + idx];
+                s.a[s2 * p1 + j] =
+                    (s.a[s1 * p1 + j] - s.a[s1 * p1 + j - 1]) / ndu[(pk + 1) * p1 + idx];
                 d += s.a[s2 * p1 + j] * ndu[idx * p1 + pk];
             }
             if r <= pk {
@@ -170,23 +196,44 @@ pub fn ders_basis_funs(
 /// let n2 = basis_function(2, &u, 2, &[0.5, 1.5, 3.0], 0).unwrap();
 /// assert_eq!(n2, vec![0.125, 0.75, 0.0]);
 /// ```
-pub fn basis_function(degree: i64, knots: &[f64], index: i64, t: &[f64], deriv: i64) -> Result<Vec<f64>> {
+pub fn basis_function(
+    degree: i64,
+    knots: &[f64],
+    index: i64,
+    t: &[f64],
+    deriv: i64,
+) -> Result<Vec<f64>> {
     if degree < 0 {
-        return Err(Error::NegativeDegree { dir: String::new(), degree });
+        return Err(Error::NegativeDegree {
+            dir: String::new(),
+            degree,
+        });
     }
     if deriv < 0 {
-        return Err(Error::Deriv { reason: "must be a non-negative integer".into(), got: deriv.to_string() });
+        return Err(Error::Deriv {
+            reason: "must be a non-negative integer".into(),
+            got: deriv.to_string(),
+        });
     }
     let p = degree as usize;
     if knots.len() < p + 2 {
         return Err(Error::Invalid {
             param: "knots".into(),
-            message: format!("of degree {p} must have at least degree + 2 = {} entries, got {}", p + 2, knots.len()),
+            message: format!(
+                "of degree {p} must have at least degree + 2 = {} entries, got {}",
+                p + 2,
+                knots.len()
+            ),
         });
     }
     let n = knots.len() - p - 1;
     if !(0..n as i64).contains(&index) {
-        return Err(Error::IndexRange { param: "index".into(), lo: 0, hi: n as i64 - 1, value: index });
+        return Err(Error::IndexRange {
+            param: "index".into(),
+            lo: 0,
+            hi: n as i64 - 1,
+            value: index,
+        });
     }
     validate("", knots, n, p)?;
     check_finite("t", t, &[t.len()])?;
@@ -258,8 +305,16 @@ mod tests {
             } else {
                 ((3.0 - t) * (3.0 - t) / 2.0, t - 3.0)
             };
-            assert!((got[k] - want).abs() <= 4.0 * f64::EPSILON, "t={t}: {} vs {want}", got[k]);
-            assert!((dgot[k] - dwant).abs() <= 8.0 * f64::EPSILON, "t={t}: {} vs {dwant}", dgot[k]);
+            assert!(
+                (got[k] - want).abs() <= 4.0 * f64::EPSILON,
+                "t={t}: {} vs {want}",
+                got[k]
+            );
+            assert!(
+                (dgot[k] - dwant).abs() <= 8.0 * f64::EPSILON,
+                "t={t}: {} vs {dwant}",
+                dgot[k]
+            );
         }
     }
 
@@ -267,7 +322,10 @@ mod tests {
     fn clamped_basis_is_one_at_both_ends() {
         assert_eq!(basis_function(2, &U, 0, &[0.0], 0).unwrap(), vec![1.0]);
         assert_eq!(basis_function(2, &U, 4, &[3.0], 0).unwrap(), vec![1.0]);
-        assert_eq!(basis_function(2, &U, 4, &[3.5, -1.0], 0).unwrap(), vec![0.0, 0.0]);
+        assert_eq!(
+            basis_function(2, &U, 4, &[3.5, -1.0], 0).unwrap(),
+            vec![0.0, 0.0]
+        );
     }
 
     #[test]
@@ -280,15 +338,33 @@ mod tests {
 
     #[test]
     fn derivatives_above_degree_vanish() {
-        assert_eq!(basis_function(2, &U, 2, &[0.5, 1.5], 3).unwrap(), vec![0.0, 0.0]);
+        assert_eq!(
+            basis_function(2, &U, 2, &[0.5, 1.5], 3).unwrap(),
+            vec![0.0, 0.0]
+        );
     }
 
     #[test]
     fn bad_input_is_named() {
-        assert!(basis_function(-1, &U, 0, &[0.0], 0).unwrap_err().to_string().contains("degree must be a non-negative"));
-        assert!(basis_function(2, &U, 5, &[0.0], 0).unwrap_err().to_string().contains("index must be in [0, 4], got 5"));
-        assert!(basis_function(2, &U, 0, &[f64::NAN], 0).unwrap_err().to_string().contains("t must be finite"));
-        assert!(basis_function(2, &U, 0, &[0.0], -1).unwrap_err().to_string().contains("deriv"));
-        assert!(basis_function(2, &[0.0, 1.0], 0, &[0.0], 0).unwrap_err().to_string().contains("at least degree + 2 = 4"));
+        assert!(basis_function(-1, &U, 0, &[0.0], 0)
+            .unwrap_err()
+            .to_string()
+            .contains("degree must be a non-negative"));
+        assert!(basis_function(2, &U, 5, &[0.0], 0)
+            .unwrap_err()
+            .to_string()
+            .contains("index must be in [0, 4], got 5"));
+        assert!(basis_function(2, &U, 0, &[f64::NAN], 0)
+            .unwrap_err()
+            .to_string()
+            .contains("t must be finite"));
+        assert!(basis_function(2, &U, 0, &[0.0], -1)
+            .unwrap_err()
+            .to_string()
+            .contains("deriv"));
+        assert!(basis_function(2, &[0.0, 1.0], 0, &[0.0], 0)
+            .unwrap_err()
+            .to_string()
+            .contains("at least degree + 2 = 4"));
     }
 }

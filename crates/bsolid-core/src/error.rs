@@ -62,7 +62,9 @@ pub enum Error {
         n: usize,
     },
     /// Knots given without a degree, in a count that implies no valid degree.
-    #[error("{dir}knots: cannot infer the degree from {count} knots and {n} control points ({rule})")]
+    #[error(
+        "{dir}knots: cannot infer the degree from {count} knots and {n} control points ({rule})"
+    )]
     CannotInferDegree {
         /// Direction prefix.
         dir: String,
@@ -74,7 +76,9 @@ pub enum Error {
         rule: &'static str,
     },
     /// The wrong number of knots for the control points and degree.
-    #[error("{dir}has {n} control points and degree {degree}, so it needs {expected} knots, got {got}")]
+    #[error(
+        "{dir}has {n} control points and degree {degree}, so it needs {expected} knots, got {got}"
+    )]
     KnotCount {
         /// Direction prefix, e.g. `"v-direction "`.
         dir: String,
@@ -217,7 +221,14 @@ impl std::fmt::Display for Num {
 pub fn fmt_shape(shape: &[usize]) -> String {
     match shape {
         [one] => format!("({one},)"),
-        _ => format!("({})", shape.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     }
 }
 
@@ -260,7 +271,16 @@ mod tests {
 
     #[test]
     fn messages_are_lowercase_without_period() {
-        let e = Error::KnotCount { dir: "v-direction ".into(), n: 5, degree: 2, expected: 8, got: 7 };
-        assert_eq!(e.to_string(), "v-direction has 5 control points and degree 2, so it needs 8 knots, got 7");
+        let e = Error::KnotCount {
+            dir: "v-direction ".into(),
+            n: 5,
+            degree: 2,
+            expected: 8,
+            got: 7,
+        };
+        assert_eq!(
+            e.to_string(),
+            "v-direction has 5 control points and degree 2, so it needs 8 knots, got 7"
+        );
     }
 }

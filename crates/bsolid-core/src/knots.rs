@@ -33,18 +33,35 @@ use crate::error::{check_finite, Error, Result};
 pub fn validate(dir: &str, knots: &[f64], n: usize, degree: usize) -> Result<()> {
     let expected = n + degree + 1;
     if knots.len() != expected {
-        return Err(Error::KnotCount { dir: dir.to_string(), n, degree, expected, got: knots.len() });
+        return Err(Error::KnotCount {
+            dir: dir.to_string(),
+            n,
+            degree,
+            expected,
+            got: knots.len(),
+        });
     }
     check_finite(&format!("{dir}knots"), knots, &[knots.len()])?;
     for (index, pair) in knots.windows(2).enumerate() {
         // Written so that NaN fails (already excluded above, but keep the habit).
         if !(pair[0] <= pair[1]) {
-            return Err(Error::DecreasingKnots { dir: dir.to_string(), index, a: pair[0], b: pair[1] });
+            return Err(Error::DecreasingKnots {
+                dir: dir.to_string(),
+                index,
+                a: pair[0],
+                b: pair[1],
+            });
         }
     }
     let (lo, hi) = (knots[degree], knots[n]);
     if !(lo < hi) {
-        return Err(Error::EmptyDomain { dir: dir.to_string(), lo_index: degree, hi_index: n, lo, hi });
+        return Err(Error::EmptyDomain {
+            dir: dir.to_string(),
+            lo_index: degree,
+            hi_index: n,
+            lo,
+            hi,
+        });
     }
     let first = knots[0];
     let last = knots[knots.len() - 1];
@@ -91,7 +108,13 @@ pub fn validate_periodic(dir: &str, knots: &[f64], n: usize, degree: usize) -> R
         let d1 = knots[i + 1] - knots[i];
         let d2 = knots[i + n + 1] - knots[i + n];
         if !((d1 - d2).abs() <= tol) {
-            return Err(Error::NotPeriodic { dir: dir.to_string(), i, d1, i2: i + n, d2 });
+            return Err(Error::NotPeriodic {
+                dir: dir.to_string(),
+                i,
+                d1,
+                i2: i + n,
+                d2,
+            });
         }
     }
     Ok(())
@@ -126,15 +149,25 @@ pub fn clamped_uniform(n: usize, degree: usize) -> Vec<f64> {
 ///            vec![-0.25, 0.0, 0.25, 0.5, 0.75, 1.0, 1.25]);
 /// ```
 pub fn periodic_uniform(n: usize, degree: usize) -> Vec<f64> {
-    (0..n + 2 * degree + 1).map(|i| (i as f64 - degree as f64) / n as f64).collect()
+    (0..n + 2 * degree + 1)
+        .map(|i| (i as f64 - degree as f64) / n as f64)
+        .collect()
 }
 
 fn check_counts(n: i64, degree: i64) -> Result<(usize, usize)> {
     if degree < 0 {
-        return Err(Error::NegativeDegree { dir: String::new(), degree });
+        return Err(Error::NegativeDegree {
+            dir: String::new(),
+            degree,
+        });
     }
     if n < degree + 1 {
-        return Err(Error::DegreeTooHigh { dir: String::new(), degree, needed: degree + 1, n: n.max(0) as usize });
+        return Err(Error::DegreeTooHigh {
+            dir: String::new(),
+            degree,
+            needed: degree + 1,
+            n: n.max(0) as usize,
+        });
     }
     Ok((n as usize, degree as usize))
 }
@@ -146,7 +179,11 @@ fn check_counts(n: i64, degree: i64) -> Result<(usize, usize)> {
 /// A negative degree, or fewer than `degree + 1` control points.
 pub fn generate(n: i64, degree: i64, closed: bool) -> Result<Vec<f64>> {
     let (n, p) = check_counts(n, degree)?;
-    Ok(if closed { periodic_uniform(n, p) } else { clamped_uniform(n, p) })
+    Ok(if closed {
+        periodic_uniform(n, p)
+    } else {
+        clamped_uniform(n, p)
+    })
 }
 
 /// [`validate`] (or [`validate_periodic`] when `closed`) for counts as they
@@ -209,11 +246,14 @@ mod tests {
     fn each_rule_is_reported() {
         let e = |k: &[f64], n, p| validate("", k, n, p).unwrap_err().to_string();
         assert!(e(&[0.0, 0.0, 1.0], 2, 1).contains("needs 4 knots, got 3"));
-        assert!(e(&[0.0, f64::NAN, 1.0, 1.0], 2, 1).contains("knots must be finite, got NaN at [1]"));
+        assert!(
+            e(&[0.0, f64::NAN, 1.0, 1.0], 2, 1).contains("knots must be finite, got NaN at [1]")
+        );
         assert!(e(&[0.0, 0.0, 2.0, 1.0, 3.0, 3.0], 4, 1).contains("knots[2] = 2 > knots[3] = 1"));
         assert!(e(&[0.0, 0.0, 0.0, 0.0, 1.0], 3, 1).contains("empty domain"));
         assert!(e(&[0.0, 0.0, 0.0, 1.0, 2.0, 2.0], 4, 1).contains("knot 0 has multiplicity 3"));
-        assert!(e(&[0.0, 0.0, 1.0, 1.0, 1.0, 2.0, 2.0], 5, 1).contains("interior knots may repeat at most 1 times"));
+        assert!(e(&[0.0, 0.0, 1.0, 1.0, 1.0, 2.0, 2.0], 5, 1)
+            .contains("interior knots may repeat at most 1 times"));
     }
 
     #[test]
@@ -230,7 +270,12 @@ mod tests {
     fn non_periodic_knots_are_rejected() {
         let mut k = periodic_uniform(4, 2);
         k[0] -= 0.1;
-        let msg = validate_periodic("u-direction ", &k, 4, 2).unwrap_err().to_string();
-        assert!(msg.starts_with("u-direction knots of a closed direction must be periodic"), "{msg}");
+        let msg = validate_periodic("u-direction ", &k, 4, 2)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with("u-direction knots of a closed direction must be periodic"),
+            "{msg}"
+        );
     }
 }

@@ -42,7 +42,13 @@ impl Direction {
     fn new(degree: usize, knots: Vec<f64>, n: usize, closed: bool) -> Self {
         let n_net = if closed { n + degree } else { n };
         let inv = inverse_differences(&knots, n_net, degree);
-        Self { degree, knots, n, closed, inv }
+        Self {
+            degree,
+            knots,
+            n,
+            closed,
+            inv,
+        }
     }
     fn trivial() -> Self {
         Self::new(0, vec![0.0, 1.0], 1, false)
@@ -87,7 +93,15 @@ impl Direction {
     /// replaced by products with the precomputed reciprocals).
     #[inline]
     fn basis_into(&self, span: usize, t: f64, s: &mut BasisScratch, out: &mut [f64]) {
-        basis_funs_inv(&self.knots, span, self.degree, t, self.inv_row(span), s, out);
+        basis_funs_inv(
+            &self.knots,
+            span,
+            self.degree,
+            t,
+            self.inv_row(span),
+            s,
+            out,
+        );
     }
 }
 
@@ -178,9 +192,16 @@ impl TensorSpline {
     pub fn new(input: SplineInput<'_>) -> Result<Self> {
         let ndir = input.ndir;
         if !(1..=3).contains(&ndir) {
-            return Err(Error::Invalid { param: "ndir".into(), message: format!("must be 1, 2 or 3, got {ndir}") });
+            return Err(Error::Invalid {
+                param: "ndir".into(),
+                message: format!("must be 1, 2 or 3, got {ndir}"),
+            });
         }
-        for (what, len) in [("degree", input.degree.len()), ("knots", input.knots.len()), ("closed", input.closed.len())] {
+        for (what, len) in [
+            ("degree", input.degree.len()),
+            ("knots", input.knots.len()),
+            ("closed", input.closed.len()),
+        ] {
             if len != ndir {
                 return Err(Error::Invalid {
                     param: what.into(),
@@ -201,10 +222,12 @@ impl TensorSpline {
                 got: shape.to_vec(),
             });
         }
-        if shape.iter().any(|&s| s == 0) {
+        if shape.contains(&0) {
             return Err(Error::Shape {
                 param: "control_points".into(),
-                expected: format!("at least one point per direction and a dimension of at least 1, axes {axes}"),
+                expected: format!(
+                    "at least one point per direction and a dimension of at least 1, axes {axes}"
+                ),
                 got: shape.to_vec(),
             });
         }
@@ -212,7 +235,11 @@ impl TensorSpline {
         if input.control_points.len() != count {
             return Err(Error::Invalid {
                 param: "control_points".into(),
-                message: format!("has {} values, but its shape {} needs {count}", input.control_points.len(), fmt_shape(shape)),
+                message: format!(
+                    "has {} values, but its shape {} needs {count}",
+                    input.control_points.len(),
+                    fmt_shape(shape)
+                ),
             });
         }
         check_finite("control_points", input.control_points, shape)?;
@@ -229,20 +256,41 @@ impl TensorSpline {
                     });
                 }
                 if w.len() != net_shape.iter().product::<usize>() {
-                    return Err(Error::Invalid { param: "weights".into(), message: "data does not match its shape".into() });
+                    return Err(Error::Invalid {
+                        param: "weights".into(),
+                        message: "data does not match its shape".into(),
+                    });
                 }
                 if let Some(k) = w.iter().position(|&x| !(x > 0.0 && x.is_finite())) {
                     if w[k].is_infinite() {
-                        return Err(Error::NonFinite { param: "weights".into(), at: index_of(k, wshape), value: w[k] });
+                        return Err(Error::NonFinite {
+                            param: "weights".into(),
+                            at: index_of(k, wshape),
+                            value: w[k],
+                        });
                     }
-                    return Err(Error::NonPositiveWeight { at: index_of(k, wshape), value: w[k] });
+                    return Err(Error::NonPositiveWeight {
+                        at: index_of(k, wshape),
+                        value: w[k],
+                    });
                 }
                 Some(w.to_vec())
             }
         };
-        let mut dirs = [Direction::trivial(), Direction::trivial(), Direction::trivial()];
+        let mut dirs = [
+            Direction::trivial(),
+            Direction::trivial(),
+            Direction::trivial(),
+        ];
         for d in 0..ndir {
-            dirs[d] = Self::direction(ndir, d, net_shape[d], input.degree[d], input.knots[d], input.closed[d])?;
+            dirs[d] = Self::direction(
+                ndir,
+                d,
+                net_shape[d],
+                input.degree[d],
+                input.knots[d],
+                input.closed[d],
+            )?;
         }
         let mut spline = Self {
             ndir,
@@ -257,7 +305,14 @@ impl TensorSpline {
         Ok(spline)
     }
 
-    fn direction(ndir: usize, d: usize, n: usize, degree: Option<i64>, knots: Option<&[f64]>, closed: bool) -> Result<Direction> {
+    fn direction(
+        ndir: usize,
+        d: usize,
+        n: usize,
+        degree: Option<i64>,
+        knots: Option<&[f64]>,
+        closed: bool,
+    ) -> Result<Direction> {
         let dir = dir_prefix(ndir, d);
         let p: i64 = match (degree, knots) {
             (Some(p), _) => p,
@@ -275,7 +330,12 @@ impl TensorSpline {
                     extra / 2
                 } else {
                     if extra < 0 {
-                        return Err(Error::CannotInferDegree { dir, count: k.len(), n, rule: "an open direction needs n + degree + 1 knots" });
+                        return Err(Error::CannotInferDegree {
+                            dir,
+                            count: k.len(),
+                            n,
+                            rule: "an open direction needs n + degree + 1 knots",
+                        });
                     }
                     extra
                 }
@@ -286,7 +346,12 @@ impl TensorSpline {
             return Err(Error::NegativeDegree { dir, degree: p });
         }
         if p >= n as i64 {
-            return Err(Error::DegreeTooHigh { dir, degree: p, needed: p + 1, n });
+            return Err(Error::DegreeTooHigh {
+                dir,
+                degree: p,
+                needed: p + 1,
+                n,
+            });
         }
         let p = p as usize;
         let knots = match knots {
@@ -317,13 +382,21 @@ impl TensorSpline {
         let stride = if rational { dim + 1 } else { dim };
         let scale = match &self.weights {
             Some(w) => {
-                let (lo, hi) = w.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-                let k = (-(lo.log2() + hi.log2()) / 2.0).round().clamp(-1000.0, 1000.0) as i32;
+                let (lo, hi) = w
+                    .iter()
+                    .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+                let k = (-(lo.log2() + hi.log2()) / 2.0)
+                    .round()
+                    .clamp(-1000.0, 1000.0) as i32;
                 2f64.powi(k)
             }
             None => 1.0,
         };
-        let [n1, n2, n3] = [self.dirs[0].n_net(), self.dirs[1].n_net(), self.dirs[2].n_net()];
+        let [n1, n2, n3] = [
+            self.dirs[0].n_net(),
+            self.dirs[1].n_net(),
+            self.dirs[2].n_net(),
+        ];
         let [m1, m2, m3] = [self.dirs[0].n, self.dirs[1].n, self.dirs[2].n];
         let mut net = vec![0.0; n1 * n2 * n3 * stride];
         for i in 0..n1 {
@@ -339,7 +412,9 @@ impl TensorSpline {
                     if rational {
                         net[dst + dim] = w;
                     }
-                    if !net[dst..dst + stride].iter().all(|x| x.is_finite()) || (rational && !(w > 0.0)) {
+                    if !net[dst..dst + stride].iter().all(|x| x.is_finite())
+                        || (rational && !(w > 0.0))
+                    {
                         let shape: Vec<usize> = self.directions().iter().map(|d| d.n).collect();
                         return Err(Error::Invalid {
                             param: "weights".into(),
@@ -394,7 +469,10 @@ impl TensorSpline {
         if params.len() % nd != 0 {
             return Err(Error::Invalid {
                 param: "params".into(),
-                message: format!("must have {nd} values per point, got {} values", params.len()),
+                message: format!(
+                    "must have {nd} values per point, got {} values",
+                    params.len()
+                ),
             });
         }
         let mut domains = [(0.0, 0.0); 3];
@@ -405,11 +483,26 @@ impl TensorSpline {
             for (d, &x) in t.iter().enumerate() {
                 let (lo, hi) = domains[d];
                 if !(lo <= x && x <= hi) {
-                    let at = if nd == 1 { format!("params[{row}]") } else { format!("params[{row}, {d}]") };
+                    let at = if nd == 1 {
+                        format!("params[{row}]")
+                    } else {
+                        format!("params[{row}, {d}]")
+                    };
                     if !x.is_finite() {
-                        return Err(Error::NonFinite { param: PARAM_NAMES[d].into(), at, value: x });
+                        return Err(Error::NonFinite {
+                            param: PARAM_NAMES[d].into(),
+                            at,
+                            value: x,
+                        });
                     }
-                    return Err(Error::OutsideDomain { name: PARAM_NAMES[d], at, value: x, dir: dir_prefix(nd, d), lo, hi });
+                    return Err(Error::OutsideDomain {
+                        name: PARAM_NAMES[d],
+                        at,
+                        value: x,
+                        dir: dir_prefix(nd, d),
+                        lo,
+                        hi,
+                    });
                 }
             }
         }
@@ -420,17 +513,27 @@ impl TensorSpline {
         let got = || format!("{deriv:?}");
         if deriv.len() != self.ndir {
             return Err(Error::Deriv {
-                reason: format!("must have one order per direction ({} for {})", self.ndir, kind_name(self.ndir)),
+                reason: format!(
+                    "must have one order per direction ({} for {})",
+                    self.ndir,
+                    kind_name(self.ndir)
+                ),
                 got: got(),
             });
         }
         let mut m = [0usize; 3];
         for (d, &k) in deriv.iter().enumerate() {
             if k < 0 {
-                return Err(Error::Deriv { reason: "orders must be non-negative".into(), got: got() });
+                return Err(Error::Deriv {
+                    reason: "orders must be non-negative".into(),
+                    got: got(),
+                });
             }
             if k as usize > MAX_DERIV {
-                return Err(Error::Deriv { reason: format!("orders must be at most {MAX_DERIV}"), got: got() });
+                return Err(Error::Deriv {
+                    reason: format!("orders must be at most {MAX_DERIV}"),
+                    got: got(),
+                });
             }
             m[d] = k as usize;
         }
@@ -459,7 +562,11 @@ impl TensorSpline {
     pub fn derivative(&self, params: &[f64], deriv: &[i64]) -> Result<Vec<f64>> {
         let m = self.check_deriv(deriv)?;
         self.check_params(params)?;
-        self.scattered(params, &DerivSet::derivative(m, self.is_rational()), "derivative")
+        self.scattered(
+            params,
+            &DerivSet::derivative(m, self.is_rational()),
+            "derivative",
+        )
     }
 
     /// The Jacobian `J[i][j] = d x_i / d u_j` at each row of `params`:
@@ -469,7 +576,11 @@ impl TensorSpline {
     /// A bad parameter.
     pub fn jacobian(&self, params: &[f64]) -> Result<Vec<f64>> {
         self.check_params(params)?;
-        self.scattered(params, &DerivSet::jacobian(self.ndir, self.is_rational()), "jacobian")
+        self.scattered(
+            params,
+            &DerivSet::jacobian(self.ndir, self.is_rational()),
+            "jacobian",
+        )
     }
 
     /// Points (or one mixed derivative) on the tensor grid `grids[0] x grids[1] x ...`,
@@ -482,7 +593,11 @@ impl TensorSpline {
         if grids.len() != self.ndir {
             return Err(Error::Invalid {
                 param: "grid".into(),
-                message: format!("needs one parameter array per direction ({}), got {}", self.ndir, grids.len()),
+                message: format!(
+                    "needs one parameter array per direction ({}), got {}",
+                    self.ndir,
+                    grids.len()
+                ),
             });
         }
         let m = match deriv {
@@ -495,13 +610,28 @@ impl TensorSpline {
                 if !(lo <= t && t <= hi) {
                     let at = format!("{}[{k}]", PARAM_NAMES[d]);
                     if !t.is_finite() {
-                        return Err(Error::NonFinite { param: PARAM_NAMES[d].into(), at, value: t });
+                        return Err(Error::NonFinite {
+                            param: PARAM_NAMES[d].into(),
+                            at,
+                            value: t,
+                        });
                     }
-                    return Err(Error::OutsideDomain { name: PARAM_NAMES[d], at, value: t, dir: dir_prefix(self.ndir, d), lo, hi });
+                    return Err(Error::OutsideDomain {
+                        name: PARAM_NAMES[d],
+                        at,
+                        value: t,
+                        dir: dir_prefix(self.ndir, d),
+                        lo,
+                        hi,
+                    });
                 }
             }
         }
-        let set = if m == [0; 3] { DerivSet::value(self.is_rational()) } else { DerivSet::derivative(m, self.is_rational()) };
+        let set = if m == [0; 3] {
+            DerivSet::value(self.is_rational())
+        } else {
+            DerivSet::derivative(m, self.is_rational())
+        };
         let zero = [0.0];
         let mut g3: [&[f64]; 3] = [&zero, &zero, &zero];
         g3[..self.ndir].copy_from_slice(grids);
@@ -534,16 +664,28 @@ impl TensorSpline {
                         let mut t3 = [0.0; 3];
                         t3[..nd].copy_from_slice(t);
                         self.point(t3, set, s);
-                        set.finish(&s.hom, self.stride, self.dim, self.is_rational(), &mut s.res, &mut o[row * per_point..(row + 1) * per_point]);
+                        set.finish(
+                            &s.hom,
+                            self.stride,
+                            self.dim,
+                            self.is_rational(),
+                            &mut s.res,
+                            &mut o[row * per_point..(row + 1) * per_point],
+                        );
                     }
-                    o.iter().position(|x| !x.is_finite()).map(|k| chunk * CHUNK + k / per_point)
+                    o.iter()
+                        .position(|x| !x.is_finite())
+                        .map(|k| chunk * CHUNK + k / per_point)
                 },
             )
             .flatten()
             .min();
         match bad {
             None => Ok(out),
-            Some(row) => Err(Error::Overflow { what, at: format!("params[{row}]") }),
+            Some(row) => Err(Error::Overflow {
+                what,
+                at: format!("params[{row}]"),
+            }),
         }
     }
 
@@ -557,10 +699,22 @@ impl TensorSpline {
             if set.max[d] == 0 {
                 dir.basis_into(spans[d], t[d], &mut s.basis[d], &mut s.ders[d][..p + 1]);
             } else {
-                ders_basis_funs(&dir.knots, spans[d], p, t[d], set.max[d], &mut s.basis[d], &mut s.ders[d]);
+                ders_basis_funs(
+                    &dir.knots,
+                    spans[d],
+                    p,
+                    t[d],
+                    set.max[d],
+                    &mut s.basis[d],
+                    &mut s.ders[d],
+                );
             }
         }
-        let [p, q, r] = [self.dirs[0].degree, self.dirs[1].degree, self.dirs[2].degree];
+        let [p, q, r] = [
+            self.dirs[0].degree,
+            self.dirs[1].degree,
+            self.dirs[2].degree,
+        ];
         let c = self.stride;
         let first = [spans[0] - p, spans[1] - q, spans[2] - r];
         for (mi, m) in set.indices.iter().enumerate() {
@@ -583,7 +737,14 @@ impl TensorSpline {
     /// `acc = sum_ijk nu[i] nv[j] nw[k] P[first + (i, j, k)]`, innermost over the
     /// contiguous w-run of the net, factored so that each level multiplies once.
     #[inline(always)]
-    fn contract<const C: usize>(&self, first: [usize; 3], nu: &[f64], nv: &[f64], nw: &[f64], acc: &mut [f64]) {
+    fn contract<const C: usize>(
+        &self,
+        first: [usize; 3],
+        nu: &[f64],
+        nv: &[f64],
+        nw: &[f64],
+        acc: &mut [f64],
+    ) {
         let (n2, n3) = (self.dirs[1].n_net(), self.dirs[2].n_net());
         let run = nw.len() * C;
         let mut a = [0.0; C];
@@ -610,7 +771,15 @@ impl TensorSpline {
     }
 
     /// [`Self::contract`] for any stride.
-    fn contract_dyn(&self, first: [usize; 3], nu: &[f64], nv: &[f64], nw: &[f64], acc: &mut [f64], tmp: &mut [f64]) {
+    fn contract_dyn(
+        &self,
+        first: [usize; 3],
+        nu: &[f64],
+        nv: &[f64],
+        nw: &[f64],
+        acc: &mut [f64],
+        tmp: &mut [f64],
+    ) {
         let (n2, n3) = (self.dirs[1].n_net(), self.dirs[2].n_net());
         let c = self.stride;
         acc.fill(0.0);
@@ -644,100 +813,118 @@ impl TensorSpline {
             return Ok(out);
         }
         // One basis matrix per direction and derivative order: spans[d][a], vals[d][(a * (max+1) + k) * (p+1) + i].
-        let mats: Vec<BasisMatrix> = (0..3).map(|d| BasisMatrix::new(&self.dirs[d], grids[d], set.max[d])).collect();
+        let mats: Vec<BasisMatrix> = (0..3)
+            .map(|d| BasisMatrix::new(&self.dirs[d], grids[d], set.max[d]))
+            .collect();
         let [n2, n3] = [self.dirs[1].n_net(), self.dirs[2].n_net()];
-        let [p, q, r] = [self.dirs[0].degree, self.dirs[1].degree, self.dirs[2].degree];
+        let [p, q, r] = [
+            self.dirs[0].degree,
+            self.dirs[1].degree,
+            self.dirs[2].degree,
+        ];
         let nset = set.indices.len();
         // A single multi-index with a single output (a value, or one derivative of a
         // polynomial spline) needs no quotient-rule table: contract and divide in place.
         let fused = nset == 1 && set.outputs.len() == 1 && c <= 4;
         let hom_len = if fused { 0 } else { nset * mv * mw * c };
-        let bad = out.par_chunks_mut(mv * mw * per_point).enumerate().map_init(
-            || {
-                (
-                    vec![0.0; n2 * n3 * c],       // t1: net contracted along u
-                    vec![0.0; mv * n3 * c],       // t2: then along v
-                    vec![0.0; hom_len],            // hom: then along w, per multi-index
-                    vec![0.0; nset * c],
-                    vec![0.0; nset * dim],
-                )
-            },
-            |(t1, t2, hom, pt, res), (a, o)| {
-                let su = mats[0].spans[a];
-                for (mi, m) in set.indices.iter().enumerate() {
-                    // u: t1[j, k, :] = sum_i Bu[a, i] P[su - p + i, j, k, :]
-                    let bu = mats[0].row(a, m[0]);
-                    t1.fill(0.0);
-                    for (i, &b) in bu.iter().enumerate() {
-                        let slab = &self.net[(su - p + i) * n2 * n3 * c..(su - p + i + 1) * n2 * n3 * c];
-                        for (x, &y) in t1.iter_mut().zip(slab) {
-                            *x += b * y;
-                        }
-                    }
-                    // v: t2[b, k, :] = sum_j Bv[b, j] t1[sv - q + j, k, :]
-                    for bi in 0..mv {
-                        let sv = mats[1].spans[bi];
-                        let bv = mats[1].row(bi, m[1]);
-                        let dst = &mut t2[bi * n3 * c..(bi + 1) * n3 * c];
-                        dst.fill(0.0);
-                        for (j, &b) in bv.iter().enumerate() {
-                            let src = &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
-                            for (x, &y) in dst.iter_mut().zip(src) {
+        let bad = out
+            .par_chunks_mut(mv * mw * per_point)
+            .enumerate()
+            .map_init(
+                || {
+                    (
+                        vec![0.0; n2 * n3 * c], // t1: net contracted along u
+                        vec![0.0; mv * n3 * c], // t2: then along v
+                        vec![0.0; hom_len],     // hom: then along w, per multi-index
+                        vec![0.0; nset * c],
+                        vec![0.0; nset * dim],
+                    )
+                },
+                |(t1, t2, hom, pt, res), (a, o)| {
+                    let su = mats[0].spans[a];
+                    for (mi, m) in set.indices.iter().enumerate() {
+                        // u: t1[j, k, :] = sum_i Bu[a, i] P[su - p + i, j, k, :]
+                        let bu = mats[0].row(a, m[0]);
+                        t1.fill(0.0);
+                        for (i, &b) in bu.iter().enumerate() {
+                            let slab = &self.net
+                                [(su - p + i) * n2 * n3 * c..(su - p + i + 1) * n2 * n3 * c];
+                            for (x, &y) in t1.iter_mut().zip(slab) {
                                 *x += b * y;
                             }
                         }
-                    }
-                    // w: hom[mi, b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]
-                    if fused {
-                        // one multi-index, one output: contract and finish straight into `o`
-                        match c {
-                            1 => fused_w::<1>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
-                            2 => fused_w::<2>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
-                            3 => fused_w::<3>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
-                            _ => fused_w::<4>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
-                        }
-                        continue;
-                    }
-                    for bi in 0..mv {
-                        for g in 0..mw {
-                            let sw = mats[2].spans[g];
-                            let bw = mats[2].row(g, m[2]);
-                            let base = (mi * mv * mw + bi * mw + g) * c;
-                            let dst = &mut hom[base..base + c];
+                        // v: t2[b, k, :] = sum_j Bv[b, j] t1[sv - q + j, k, :]
+                        for bi in 0..mv {
+                            let sv = mats[1].spans[bi];
+                            let bv = mats[1].row(bi, m[1]);
+                            let dst = &mut t2[bi * n3 * c..(bi + 1) * n3 * c];
                             dst.fill(0.0);
-                            let src = &t2[(bi * n3 + sw - r) * c..(bi * n3 + sw + 1) * c];
-                            for (k, &b) in bw.iter().enumerate() {
-                                for (x, &y) in dst.iter_mut().zip(&src[k * c..(k + 1) * c]) {
+                            for (j, &b) in bv.iter().enumerate() {
+                                let src = &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
+                                for (x, &y) in dst.iter_mut().zip(src) {
                                     *x += b * y;
                                 }
                             }
                         }
-                    }
-                }
-                if !fused {
-                    for bi in 0..mv {
-                        for g in 0..mw {
-                            for mi in 0..nset {
-                                let base = (mi * mv * mw + bi * mw + g) * c;
-                                pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
+                        // w: hom[mi, b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]
+                        if fused {
+                            // one multi-index, one output: contract and finish straight into `o`
+                            match c {
+                                1 => fused_w::<1>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
+                                2 => fused_w::<2>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
+                                3 => fused_w::<3>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
+                                _ => fused_w::<4>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
                             }
-                            let off = (bi * mw + g) * per_point;
-                            set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
+                            continue;
+                        }
+                        for bi in 0..mv {
+                            for g in 0..mw {
+                                let sw = mats[2].spans[g];
+                                let bw = mats[2].row(g, m[2]);
+                                let base = (mi * mv * mw + bi * mw + g) * c;
+                                let dst = &mut hom[base..base + c];
+                                dst.fill(0.0);
+                                let src = &t2[(bi * n3 + sw - r) * c..(bi * n3 + sw + 1) * c];
+                                for (k, &b) in bw.iter().enumerate() {
+                                    for (x, &y) in dst.iter_mut().zip(&src[k * c..(k + 1) * c]) {
+                                        *x += b * y;
+                                    }
+                                }
+                            }
                         }
                     }
-                }
-                o.iter().position(|x| !x.is_finite()).map(|k| (a, k / per_point))
-            },
-        )
-        .flatten()
-        .min();
+                    if !fused {
+                        for bi in 0..mv {
+                            for g in 0..mw {
+                                for mi in 0..nset {
+                                    let base = (mi * mv * mw + bi * mw + g) * c;
+                                    pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
+                                }
+                                let off = (bi * mw + g) * per_point;
+                                set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
+                            }
+                        }
+                    }
+                    o.iter()
+                        .position(|x| !x.is_finite())
+                        .map(|k| (a, k / per_point))
+                },
+            )
+            .flatten()
+            .min();
         match bad {
             None => Ok(out),
             Some((a, k)) => {
                 let (b, g) = (k / mw, k % mw);
                 let idx = [a, b, g];
-                let at = (0..self.ndir).map(|d| format!("{}[{}]", PARAM_NAMES[d], idx[d])).collect::<Vec<_>>().join(", ");
-                Err(Error::Overflow { what: "evaluate_grid", at })
+                let at = (0..self.ndir)
+                    .map(|d| format!("{}[{}]", PARAM_NAMES[d], idx[d]))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                Err(Error::Overflow {
+                    what: "evaluate_grid",
+                    at,
+                })
             }
         }
     }
@@ -748,7 +935,17 @@ impl TensorSpline {
 /// its weight when rational) written to `o`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn fused_w<const C: usize>(t2: &[f64], bw: &BasisMatrix, order: usize, mv: usize, n3: usize, r: usize, dim: usize, rational: bool, o: &mut [f64]) {
+fn fused_w<const C: usize>(
+    t2: &[f64],
+    bw: &BasisMatrix,
+    order: usize,
+    mv: usize,
+    n3: usize,
+    r: usize,
+    dim: usize,
+    rational: bool,
+    o: &mut [f64],
+) {
     let mw = bw.spans.len();
     for bi in 0..mv {
         let row = &t2[bi * n3 * C..(bi + 1) * n3 * C];
@@ -793,9 +990,22 @@ impl BasisMatrix {
         for (a, &t) in ts.iter().enumerate() {
             let span = dir.span(t);
             spans.push(span);
-            ders_basis_funs(&dir.knots, span, dir.degree, t, max, &mut s, &mut vals[a * rows * p1..(a + 1) * rows * p1]);
+            ders_basis_funs(
+                &dir.knots,
+                span,
+                dir.degree,
+                t,
+                max,
+                &mut s,
+                &mut vals[a * rows * p1..(a + 1) * rows * p1],
+            );
         }
-        Self { spans, vals, p1, rows }
+        Self {
+            spans,
+            vals,
+            p1,
+            rows,
+        }
     }
     fn row(&self, a: usize, k: usize) -> &[f64] {
         let o = (a * self.rows + k) * self.p1;
@@ -816,7 +1026,11 @@ impl PointScratch {
     fn new(s: &TensorSpline, set: &DerivSet) -> Self {
         let mk = |d: usize| vec![0.0; (set.max[d] + 1) * (s.dirs[d].degree + 1)];
         Self {
-            basis: [BasisScratch::new(s.dirs[0].degree), BasisScratch::new(s.dirs[1].degree), BasisScratch::new(s.dirs[2].degree)],
+            basis: [
+                BasisScratch::new(s.dirs[0].degree),
+                BasisScratch::new(s.dirs[1].degree),
+                BasisScratch::new(s.dirs[2].degree),
+            ],
             ders: [mk(0), mk(1), mk(2)],
             hom: vec![0.0; set.indices.len() * s.stride],
             tmp: vec![0.0; s.stride],
@@ -845,7 +1059,12 @@ fn binomial(n: usize, k: usize) -> f64 {
 }
 
 impl DerivSet {
-    fn build(mut indices: Vec<[usize; 3]>, outputs: Vec<[usize; 3]>, component_major: bool, rational: bool) -> Self {
+    fn build(
+        mut indices: Vec<[usize; 3]>,
+        outputs: Vec<[usize; 3]>,
+        component_major: bool,
+        rational: bool,
+    ) -> Self {
         indices.sort();
         indices.dedup();
         let pos = |m: &[usize; 3], idx: &[[usize; 3]]| idx.binary_search(m).ok();
@@ -863,7 +1082,8 @@ impl DerivSet {
                     if *l != [0, 0, 0] && (0..3).all(|d| l[d] <= m[d]) {
                         let rest = [m[0] - l[0], m[1] - l[1], m[2] - l[2]];
                         if let (Some(li), Some(ri)) = (pos(l, &indices), pos(&rest, &indices)) {
-                            let coef = binomial(m[0], l[0]) * binomial(m[1], l[1]) * binomial(m[2], l[2]);
+                            let coef =
+                                binomial(m[0], l[0]) * binomial(m[1], l[1]) * binomial(m[2], l[2]);
                             t.push((li, ri, coef));
                         }
                     }
@@ -872,7 +1092,13 @@ impl DerivSet {
             }
         }
         let outputs = outputs.iter().filter_map(|m| pos(m, &indices)).collect();
-        Self { indices, max, outputs, component_major, terms }
+        Self {
+            indices,
+            max,
+            outputs,
+            component_major,
+            terms,
+        }
     }
 
     fn value(rational: bool) -> Self {
@@ -913,7 +1139,15 @@ impl DerivSet {
 
     /// Turns the homogeneous derivatives `hom` (stride `c` per multi-index) into
     /// the requested derivatives of the spline, written to `out`.
-    fn finish(&self, hom: &[f64], c: usize, dim: usize, rational: bool, res: &mut [f64], out: &mut [f64]) {
+    fn finish(
+        &self,
+        hom: &[f64],
+        c: usize,
+        dim: usize,
+        rational: bool,
+        res: &mut [f64],
+        out: &mut [f64],
+    ) {
         if rational {
             // S^(m) = (A^(m) - sum_{0<l<=m} C(m,l) w^(l) S^(m-l)) / w^(0), in lexicographic order
             let w0 = hom[dim];

@@ -3,6 +3,8 @@
 //! the polynomial spline, affine invariance, grid equals scattered, clamped
 //! corners interpolate.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
 use bsolid_core::basis::basis_function;
 use bsolid_core::knots::validate;
 use bsolid_core::{SplineInput, TensorSpline};
@@ -55,7 +57,9 @@ fn knots(n: usize, p: usize) -> impl Strategy<Value = Vec<f64>> {
 }
 
 fn basis_case() -> impl Strategy<Value = (usize, usize, Vec<f64>)> {
-    (0usize..5).prop_flat_map(|p| (Just(p), p + 1..p + 7)).prop_flat_map(|(p, n)| (Just(p), Just(n), knots(n, p)))
+    (0usize..5)
+        .prop_flat_map(|p| (Just(p), p + 1..p + 7))
+        .prop_flat_map(|(p, n)| (Just(p), Just(n), knots(n, p)))
 }
 
 #[derive(Debug, Clone)]
@@ -88,14 +92,19 @@ impl Case {
         .expect("generated case is valid")
     }
     fn with(&self, points: Vec<f64>, weights: Option<Vec<f64>>) -> Self {
-        Self { points, weights, ..self.clone() }
+        Self {
+            points,
+            weights,
+            ..self.clone()
+        }
     }
 }
 
 fn spline_case(rational: bool) -> impl Strategy<Value = Case> {
     (1usize..=3, 1usize..=3)
         .prop_flat_map(|(ndir, dim)| {
-            let dirs = prop::collection::vec((0usize..4).prop_flat_map(|p| (Just(p), p + 1..p + 5)), ndir);
+            let dirs =
+                prop::collection::vec((0usize..4).prop_flat_map(|p| (Just(p), p + 1..p + 5)), ndir);
             (Just(ndir), Just(dim), dirs)
         })
         .prop_flat_map(move |(ndir, dim, dirs)| {
@@ -103,12 +112,21 @@ fn spline_case(rational: bool) -> impl Strategy<Value = Case> {
             let count: usize = shape.iter().product();
             let kv: Vec<_> = dirs.iter().map(|&(p, n)| knots(n, p)).collect();
             let w = if rational {
-                prop::collection::vec(0.2f64..5.0, count).prop_map(Some).boxed()
+                prop::collection::vec(0.2f64..5.0, count)
+                    .prop_map(Some)
+                    .boxed()
             } else {
                 Just(None).boxed()
             };
-            (Just(ndir), Just(dim), Just(dirs), kv, prop::collection::vec(-3.0f64..3.0, count * dim), w).prop_map(
-                move |(ndir, dim, dirs, knots, points, weights)| Case {
+            (
+                Just(ndir),
+                Just(dim),
+                Just(dirs),
+                kv,
+                prop::collection::vec(-3.0f64..3.0, count * dim),
+                w,
+            )
+                .prop_map(move |(ndir, dim, dirs, knots, points, weights)| Case {
                     ndir,
                     dim,
                     shape: shape.clone(),
@@ -116,8 +134,7 @@ fn spline_case(rational: bool) -> impl Strategy<Value = Case> {
                     knots,
                     points,
                     weights,
-                },
-            )
+                })
         })
 }
 
@@ -125,12 +142,15 @@ fn spline_case(rational: bool) -> impl Strategy<Value = Case> {
 fn params(s: &TensorSpline, fractions: &[f64]) -> Vec<f64> {
     let nd = s.ndir();
     let doms: Vec<(f64, f64)> = s.directions().iter().map(|d| d.domain()).collect();
-    fractions.iter().enumerate().map(|(k, f)| {
-        let (lo, hi) = doms[k % nd];
-        (lo + f * (hi - lo)).clamp(lo, hi)
-    })
-    .take(fractions.len() / nd * nd)
-    .collect()
+    fractions
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let (lo, hi) = doms[k % nd];
+            (lo + f * (hi - lo)).clamp(lo, hi)
+        })
+        .take(fractions.len() / nd * nd)
+        .collect()
 }
 
 proptest! {

@@ -1,9 +1,18 @@
 //! Reference values with provenance: closed forms of Bezier and rational
 //! quadratic arcs, the Piegl & Tiller examples, and error messages.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
 use bsolid_core::{Error, SplineInput, TensorSpline};
 
-fn curve(points: &[f64], dim: usize, degree: Option<i64>, knots: Option<&[f64]>, weights: Option<&[f64]>, closed: bool) -> Result<TensorSpline, Error> {
+fn curve(
+    points: &[f64],
+    dim: usize,
+    degree: Option<i64>,
+    knots: Option<&[f64]>,
+    weights: Option<&[f64]>,
+    closed: bool,
+) -> Result<TensorSpline, Error> {
     let n = points.len() / dim;
     let shape = [n, dim];
     let wshape = [n];
@@ -24,7 +33,15 @@ fn curve(points: &[f64], dim: usize, degree: Option<i64>, knots: Option<&[f64]>,
 #[test]
 fn quarter_circle_closed_form_and_derivative() {
     let s = std::f64::consts::FRAC_1_SQRT_2;
-    let c = curve(&[1.0, 0.0, 1.0, 1.0, 0.0, 1.0], 2, None, None, Some(&[1.0, s, 1.0]), false).unwrap();
+    let c = curve(
+        &[1.0, 0.0, 1.0, 1.0, 0.0, 1.0],
+        2,
+        None,
+        None,
+        Some(&[1.0, s, 1.0]),
+        false,
+    )
+    .unwrap();
     let ts: Vec<f64> = (0..=200).map(|i| f64::from(i) / 200.0).collect();
     let pts = c.evaluate(&ts).unwrap();
     let ders = c.derivative(&ts, &[1]).unwrap();
@@ -39,7 +56,10 @@ fn quarter_circle_closed_form_and_derivative() {
         let dden = da + db + dm;
         let dx = ((da + db) * den - (a + b) * dden) / (den * den);
         let dy = ((db + dm) * den - (b + m) * dden) / (den * den);
-        assert!((ders[2 * k] - dx).abs() <= 1e-14 && (ders[2 * k + 1] - dy).abs() <= 1e-14, "t = {t}");
+        assert!(
+            (ders[2 * k] - dx).abs() <= 1e-14 && (ders[2 * k + 1] - dy).abs() <= 1e-14,
+            "t = {t}"
+        );
     }
 }
 
@@ -48,7 +68,15 @@ fn quarter_circle_closed_form_and_derivative() {
 #[test]
 fn quarter_circle_second_derivative_identity() {
     let s = std::f64::consts::FRAC_1_SQRT_2;
-    let c = curve(&[1.0, 0.0, 1.0, 1.0, 0.0, 1.0], 2, None, None, Some(&[1.0, s, 1.0]), false).unwrap();
+    let c = curve(
+        &[1.0, 0.0, 1.0, 1.0, 0.0, 1.0],
+        2,
+        None,
+        None,
+        Some(&[1.0, s, 1.0]),
+        false,
+    )
+    .unwrap();
     let ts: Vec<f64> = (0..=50).map(|i| f64::from(i) / 50.0).collect();
     let r = c.evaluate(&ts).unwrap();
     let d1 = c.derivative(&ts, &[1]).unwrap();
@@ -84,15 +112,47 @@ fn closed_quadratic_square() {
 fn errors_name_the_rule_and_value() {
     let pts = [0.0; 10];
     let msg = |r: Result<TensorSpline, Error>| r.unwrap_err().to_string();
-    assert_eq!(msg(curve(&pts, 2, Some(5), None, None, false)), "degree 5 needs at least 6 control points, got 5");
-    assert_eq!(msg(curve(&pts, 2, Some(-2), None, None, false)), "degree must be a non-negative integer, got -2");
     assert_eq!(
-        msg(curve(&pts, 2, Some(2), Some(&[0.0, 0.0, 0.0, 1.0, 1.0, 1.0]), None, false)),
+        msg(curve(&pts, 2, Some(5), None, None, false)),
+        "degree 5 needs at least 6 control points, got 5"
+    );
+    assert_eq!(
+        msg(curve(&pts, 2, Some(-2), None, None, false)),
+        "degree must be a non-negative integer, got -2"
+    );
+    assert_eq!(
+        msg(curve(
+            &pts,
+            2,
+            Some(2),
+            Some(&[0.0, 0.0, 0.0, 1.0, 1.0, 1.0]),
+            None,
+            false
+        )),
         "has 5 control points and degree 2, so it needs 8 knots, got 6"
     );
-    assert_eq!(msg(curve(&pts, 2, None, None, Some(&[1.0, 1.0, -0.5, 1.0, 1.0]), false)), "weights must be positive, got -0.5 at [2]");
+    assert_eq!(
+        msg(curve(
+            &pts,
+            2,
+            None,
+            None,
+            Some(&[1.0, 1.0, -0.5, 1.0, 1.0]),
+            false
+        )),
+        "weights must be positive, got -0.5 at [2]"
+    );
     let c = curve(&pts, 2, None, None, None, false).unwrap();
-    assert_eq!(c.evaluate(&[0.5, 1.5]).unwrap_err().to_string(), "u = 1.5 at params[1] is outside the domain [0, 1]");
-    assert_eq!(c.derivative(&[0.5], &[-1]).unwrap_err().to_string(), "deriv orders must be non-negative, got [-1]");
-    assert_eq!(c.evaluate(&[f64::NAN]).unwrap_err().to_string(), "u must be finite, got NaN at params[0]");
+    assert_eq!(
+        c.evaluate(&[0.5, 1.5]).unwrap_err().to_string(),
+        "u = 1.5 at params[1] is outside the domain [0, 1]"
+    );
+    assert_eq!(
+        c.derivative(&[0.5], &[-1]).unwrap_err().to_string(),
+        "deriv orders must be non-negative, got [-1]"
+    );
+    assert_eq!(
+        c.evaluate(&[f64::NAN]).unwrap_err().to_string(),
+        "u must be finite, got NaN at params[0]"
+    );
 }

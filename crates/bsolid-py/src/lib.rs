@@ -3,7 +3,10 @@
 //! the core's message; the heavy work runs with the GIL released.
 
 use bsolid_core::{basis, Error, SplineInput, TensorSpline};
-use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -13,10 +16,15 @@ fn value_error(e: Error) -> PyErr {
 
 /// A contiguous view of a read-only array, or a ValueError naming it.
 fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
-    a.as_slice().map_err(|_| PyValueError::new_err(format!("{name} must be a C-contiguous float64 array")))
+    a.as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be a C-contiguous float64 array")))
 }
 
-fn to_array<'py>(py: Python<'py>, data: Vec<f64>, shape: Vec<usize>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+fn to_array<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    shape: Vec<usize>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     data.into_pyarray(py).reshape(shape)
 }
 
@@ -55,7 +63,9 @@ impl PyTensorSpline {
             knots: &knot_refs,
             closed: &closed,
         };
-        TensorSpline::new(input).map(|inner| Self { inner }).map_err(value_error)
+        TensorSpline::new(input)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
     }
 
     #[getter]
@@ -80,7 +90,11 @@ impl PyTensorSpline {
     }
     #[getter]
     fn knots(&self) -> Vec<Vec<f64>> {
-        self.inner.directions().iter().map(|d| d.knots().to_vec()).collect()
+        self.inner
+            .directions()
+            .iter()
+            .map(|d| d.knots().to_vec())
+            .collect()
     }
     #[getter]
     fn domain(&self) -> Vec<(f64, f64)> {
@@ -88,16 +102,27 @@ impl PyTensorSpline {
     }
     #[getter]
     fn control_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        to_array(py, self.inner.control_points().to_vec(), self.inner.control_shape())
+        to_array(
+            py,
+            self.inner.control_points().to_vec(),
+            self.inner.control_shape(),
+        )
     }
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
         let shape: Vec<usize> = self.inner.directions().iter().map(|d| d.n()).collect();
-        self.inner.weights().map(|w| to_array(py, w.to_vec(), shape)).transpose()
+        self.inner
+            .weights()
+            .map(|w| to_array(py, w.to_vec(), shape))
+            .transpose()
     }
 
     /// Points at `params` of shape (N, ndir): an array (N, dim).
-    fn evaluate<'py>(&self, py: Python<'py>, params: PyReadonlyArrayDyn<'py, f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        params: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = params.shape().first().copied().unwrap_or(0);
         let p = slice(&params, "params")?;
         let out = py.detach(|| self.inner.evaluate(p)).map_err(value_error)?;
@@ -105,15 +130,26 @@ impl PyTensorSpline {
     }
 
     /// The mixed derivative `deriv` at `params` (N, ndir): an array (N, dim).
-    fn derivative<'py>(&self, py: Python<'py>, params: PyReadonlyArrayDyn<'py, f64>, deriv: Vec<i64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn derivative<'py>(
+        &self,
+        py: Python<'py>,
+        params: PyReadonlyArrayDyn<'py, f64>,
+        deriv: Vec<i64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = params.shape().first().copied().unwrap_or(0);
         let p = slice(&params, "params")?;
-        let out = py.detach(|| self.inner.derivative(p, &deriv)).map_err(value_error)?;
+        let out = py
+            .detach(|| self.inner.derivative(p, &deriv))
+            .map_err(value_error)?;
         to_array(py, out, vec![n, self.inner.dim()])
     }
 
     /// The Jacobian at `params` (N, ndir): an array (N, dim, ndir).
-    fn jacobian<'py>(&self, py: Python<'py>, params: PyReadonlyArrayDyn<'py, f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        params: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = params.shape().first().copied().unwrap_or(0);
         let p = slice(&params, "params")?;
         let out = py.detach(|| self.inner.jacobian(p)).map_err(value_error)?;
@@ -130,11 +166,16 @@ impl PyTensorSpline {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let slices = grids
             .iter()
-            .map(|g| g.as_slice().map_err(|_| PyValueError::new_err("grid arrays must be contiguous float64")))
+            .map(|g| {
+                g.as_slice()
+                    .map_err(|_| PyValueError::new_err("grid arrays must be contiguous float64"))
+            })
             .collect::<PyResult<Vec<&[f64]>>>()?;
         let mut shape: Vec<usize> = slices.iter().map(|s| s.len()).collect();
         shape.push(self.inner.dim());
-        let out = py.detach(|| self.inner.evaluate_grid(&slices, deriv.as_deref())).map_err(value_error)?;
+        let out = py
+            .detach(|| self.inner.evaluate_grid(&slices, deriv.as_deref()))
+            .map_err(value_error)?;
         to_array(py, out, shape)
     }
 }
@@ -150,9 +191,13 @@ fn basis_function<'py>(
     t: PyReadonlyArray1<'py, f64>,
     deriv: i64,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be contiguous float64"))?;
+    let ts = t
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("t must be contiguous float64"))?;
     let n = ts.len();
-    let out = py.detach(|| basis::basis_function(degree, &knots, index, ts, deriv)).map_err(value_error)?;
+    let out = py
+        .detach(|| basis::basis_function(degree, &knots, index, ts, deriv))
+        .map_err(value_error)?;
     to_array(py, out, vec![n])
 }
 
