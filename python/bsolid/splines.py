@@ -255,6 +255,162 @@ class _TensorProduct:
             arrs.append(a)
         return self._s.evaluate_grid(arrs, None if deriv is None else self._deriv(deriv))
 
+    # ----- refinement (geometry unchanged) --------------------------------
+    def _direction(self, direction):
+        nd = self._NDIR
+        if direction is None:
+            if nd == 1:
+                return 0
+            raise TypeError(f"direction is required for a {type(self).__name__}: one of {list(_NAMES[:nd])}")
+        if isinstance(direction, str):
+            if direction not in _NAMES[:nd] or len(direction) != 1:
+                raise ValueError(f"direction must be one of {list(_NAMES[:nd])} (or 0 to {nd - 1}), got {direction!r}")
+            return _NAMES.index(direction)
+        return as_int(direction, "direction")
+
+    def insert_knot(self, direction=None, value=None, times=1):
+        """Insert the knot ``value`` ``times`` times in ``direction`` ("u", "v", "w" or 0, 1, 2).
+
+        The geometry is unchanged (Boehm's algorithm in the one-pass form of
+        Piegl & Tiller A5.4). A closed direction stays closed: every periodic
+        image of the knot is inserted. For a curve, ``direction`` may be omitted:
+        ``curve.insert_knot(value=0.5)``.
+
+        Raises
+        ------
+        ValueError
+            ``value`` outside the domain, a negative ``times``, or a resulting
+            multiplicity above the degree.
+        """
+        if value is None:
+            raise TypeError("insert_knot needs a value")
+        v = as_float_array(value, "value")
+        if v.ndim != 0:
+            raise TypeError(f"value must be one number, got shape {v.shape}; use refine() for several")
+        return _wrap(self._s.insert_knot(self._direction(direction), float(v), as_int(times, "times")))
+
+    def refine(self, direction=None, values=()):
+        """Insert many knots in ``direction`` in one pass (Piegl & Tiller A5.4).
+
+        ``values`` is a set: a value listed k times is inserted k times; the
+        order does not matter. The geometry is unchanged.
+        """
+        v = as_float_array(values, "values")
+        if v.ndim != 1:
+            raise ValueError(f"values must be a flat sequence of numbers, got shape {v.shape}")
+        return _wrap(self._s.refine(self._direction(direction), v.tolist()))
+
+    def elevate_degree(self, direction=None, times=1):
+        """Raise the degree of ``direction`` by ``times`` (Piegl & Tiller A5.9).
+
+        The geometry is unchanged. An unclamped open direction comes back clamped
+        at its domain ends; a closed direction stays closed.
+        """
+        return _wrap(self._s.elevate_degree(self._direction(direction), as_int(times, "times")))
+
+    def split(self, direction=None, value=None):
+        """Split at ``value`` (strictly inside the domain of ``direction``) into two
+        splines over ``[lo, value]`` and ``[value, hi]``, clamped there."""
+        if value is None:
+            raise TypeError("split needs a value")
+        a, b = self._s.split(self._direction(direction), float(as_float_array(value, "value")))
+        return _wrap(a), _wrap(b)
+
+    def restrict(self, domain):
+        """The part of the spline over a sub-domain.
+
+        ``domain`` is ``(lo, hi)`` for a curve, else one ``(lo, hi)`` or None per
+        direction. The parametrisation is kept (no renormalisation).
+        """
+        nd = self._NDIR
+        items = [domain] if nd == 1 else list(domain)
+        if len(items) != nd:
+            raise ValueError(f"domain must have one (lo, hi) or None per direction ({nd}), got {len(items)}")
+        bounds = []
+        for d, b in enumerate(items):
+            if b is None:
+                bounds.append(None)
+                continue
+            arr = as_float_array(b, "domain")
+            if arr.shape != (2,):
+                raise ValueError(f"domain entries must be (lo, hi) pairs, got shape {arr.shape} for direction {_NAMES[d]}")
+            bounds.append((float(arr[0]), float(arr[1])))
+        return _wrap(self._s.restrict(bounds))
+
+    def reverse(self, direction=None):
+        """The same geometry traversed backwards in ``direction``: ``r'(u) = r(lo + hi - u)``."""
+        return _wrap(self._s.reverse(self._direction(direction)))
+
+    def swap(self, d1, d2):
+        """Exchange two parametric directions (their knots, degrees and net axes)."""
+        return _wrap(self._s.swap(self._direction(d1), self._direction(d2)))
+
+    def clamped(self):
+        """The same geometry with every direction open and clamped at its domain ends
+        (a closed direction becomes an open one over one period)."""
+        return _wrap(self._s.clamped())
+
+    # ----- affine maps ------------------------------------------------------
+    def transform(self, matrix):
+        """Apply an affine map to the control points: a ``dim x dim`` linear matrix
+        or a ``(dim+1) x (dim+1)`` affine one with last row ``(0, ..., 0, 1)``.
+        Weights are unchanged, so the map is exact for NURBS too."""
+        m = as_float_array(matrix, "matrix")
+        if m.ndim != 2:
+            raise ValueError(f"matrix must be 2-D, got shape {m.shape}")
+        a, b = _core.split_affine(self.dim, m.shape[0], m.shape[1], m.ravel().tolist())
+        return _wrap(self._s.affine(a, b))
+
+    def translate(self, vector):
+        """Move by ``vector`` (length dim)."""
+        v = as_float_array(vector, "vector")
+        if v.shape != (self.dim,):
+            raise ValueError(f"vector must have {self.dim} components, got shape {v.shape}")
+        return _wrap(self._s.affine(np.eye(self.dim).ravel().tolist(), v.tolist()))
+
+    def scale(self, factor, center=None):
+        """Scale by ``factor`` (one number or one per coordinate) about ``center`` (default the origin)."""
+        f = np.broadcast_to(as_float_array(factor, "factor"), (self.dim,)).astype(float)
+        c = np.zeros(self.dim) if center is None else as_float_array(center, "center")
+        if c.shape != (self.dim,):
+            raise ValueError(f"center must have {self.dim} components, got shape {c.shape}")
+        return _wrap(self._s.affine(np.diag(f).ravel().tolist(), (c - f * c).tolist()))
+
+    def rotate(self, angle, axis=None, center=None):
+        """Rotate by ``angle`` radians (right-handed) about ``axis`` through ``center``.
+
+        In the plane (dim 2) give no axis; in space (dim 3) ``axis`` defaults to z.
+        """
+        if self.dim == 3 and axis is None:
+            axis = (0.0, 0.0, 1.0)
+        ax = None if axis is None else as_float_array(axis, "axis").ravel().tolist()
+        r = np.array(_core.rotation_matrix(self.dim, float(as_float_array(angle, "angle")), ax)).reshape(self.dim, self.dim)
+        c = np.zeros(self.dim) if center is None else as_float_array(center, "center")
+        if c.shape != (self.dim,):
+            raise ValueError(f"center must have {self.dim} components, got shape {c.shape}")
+        return _wrap(self._s.affine(r.ravel().tolist(), (c - r @ c).tolist()))
+
+    # ----- extraction ---------------------------------------------------------
+    def iso(self, direction, value):
+        """The exact spline with ``direction`` fixed at ``value``: a surface of a
+        solid, a curve of a surface (the net contracted with the basis at ``value``)."""
+        return _wrap(self._s.iso(self._direction(direction), float(as_float_array(value, "value"))))
+
+    def boundary(self):
+        """The boundary as exact splines, in the order u0, u1, v0, v1, w0, w1:
+        six ``BSplineSurface`` faces of a solid, four ``BSplineCurve`` edges of a surface.
+
+        Face ``u0`` is ``iso("u", u_lo)``, parametrised by the remaining directions in order."""
+        return [_wrap(f) for f in self._s.boundary()]
+
+
+def _wrap(core):
+    """A Python face for a core spline, by its number of directions."""
+    cls = {1: BSplineCurve, 2: BSplineSurface, 3: BSplineSolid}[core.ndir]
+    obj = cls.__new__(cls)
+    object.__setattr__(obj, "_s", core)
+    return obj
+
 
 def _rebuild(cls, control_points, degree, knots, weights, closed):
     if cls._NDIR == 1:
@@ -372,6 +528,21 @@ class BSplineSolid(_TensorProduct):
 
     _NDIR = 3
     __slots__ = ()
+
+    def edges(self):
+        """The twelve boundary curves: four along u (at (v, w) = (v0, w0), (v1, w0),
+        (v0, w1), (v1, w1)), then four along v (at (u, w) in the same pattern),
+        then four along w (at (u, v))."""
+        out = []
+        for d in range(3):
+            a, b = [e for e in range(3) if e != d]
+            (alo, ahi), (blo, bhi) = self.domain[a], self.domain[b]
+            for bv in (blo, bhi):
+                for av in (alo, ahi):
+                    # fix b first, then a (its index drops by one if a > b)
+                    surf = self.iso(b, bv)
+                    out.append(surf.iso(a if a < b else a - 1, av))
+        return out
 
 
 def basis(degree, knots, index, t, deriv=0):

@@ -21,6 +21,8 @@
 pub mod basis;
 pub mod error;
 pub mod knots;
+pub mod ops;
+mod refine;
 pub mod tensor;
 
 pub use error::{Error, Result};

@@ -30,16 +30,16 @@ const CHUNK: usize = 2048;
 /// number of user control points, closedness.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Direction {
-    degree: usize,
-    knots: Vec<f64>,
-    n: usize,
-    closed: bool,
+    pub(crate) degree: usize,
+    pub(crate) knots: Vec<f64>,
+    pub(crate) n: usize,
+    pub(crate) closed: bool,
     /// Reciprocal knot differences of Cox-de Boor, per span (see [`inverse_differences`]).
     inv: Vec<f64>,
 }
 
 impl Direction {
-    fn new(degree: usize, knots: Vec<f64>, n: usize, closed: bool) -> Self {
+    pub(crate) fn new(degree: usize, knots: Vec<f64>, n: usize, closed: bool) -> Self {
         let n_net = if closed { n + degree } else { n };
         let inv = inverse_differences(&knots, n_net, degree);
         Self {
@@ -50,7 +50,7 @@ impl Direction {
             inv,
         }
     }
-    fn trivial() -> Self {
+    pub(crate) fn trivial() -> Self {
         Self::new(0, vec![0.0, 1.0], 1, false)
     }
     /// The degree.
@@ -81,7 +81,7 @@ impl Direction {
     pub fn domain(&self) -> (f64, f64) {
         (self.knots[self.degree], self.knots[self.n_net()])
     }
-    fn span(&self, t: f64) -> usize {
+    pub(crate) fn span(&self, t: f64) -> usize {
         find_span(&self.knots, self.n_net(), self.degree, t)
     }
     /// The reciprocal knot differences of span `span`.
@@ -92,7 +92,7 @@ impl Direction {
     /// The non-zero basis values at `t` on `span` (A2.2 with the divisions
     /// replaced by products with the precomputed reciprocals).
     #[inline]
-    fn basis_into(&self, span: usize, t: f64, s: &mut BasisScratch, out: &mut [f64]) {
+    pub(crate) fn basis_into(&self, span: usize, t: f64, s: &mut BasisScratch, out: &mut [f64]) {
         basis_funs_inv(
             &self.knots,
             span,
@@ -152,17 +152,19 @@ pub struct SplineInput<'a> {
 /// A B-spline or NURBS with 1, 2 or 3 parametric directions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TensorSpline {
-    ndir: usize,
-    dim: usize,
-    dirs: [Direction; 3],
-    control_points: Vec<f64>,
-    weights: Option<Vec<f64>>,
+    pub(crate) ndir: usize,
+    pub(crate) dim: usize,
+    pub(crate) dirs: [Direction; 3],
+    pub(crate) control_points: Vec<f64>,
+    pub(crate) weights: Option<Vec<f64>>,
     /// Homogeneous wrapped net, shape `(N1, N2, N3, stride)`.
-    net: Vec<f64>,
-    stride: usize,
+    pub(crate) net: Vec<f64>,
+    pub(crate) stride: usize,
+    /// The power of two the weights are multiplied by inside `net`.
+    pub(crate) wscale: f64,
 }
 
-fn dir_prefix(ndir: usize, d: usize) -> String {
+pub(crate) fn dir_prefix(ndir: usize, d: usize) -> String {
     if ndir == 1 {
         String::new()
     } else {
@@ -170,7 +172,7 @@ fn dir_prefix(ndir: usize, d: usize) -> String {
     }
 }
 
-fn kind_name(ndir: usize) -> &'static str {
+pub(crate) fn kind_name(ndir: usize) -> &'static str {
     match ndir {
         1 => "a curve",
         2 => "a surface",
@@ -300,6 +302,7 @@ impl TensorSpline {
             weights,
             net: Vec::new(),
             stride: 0,
+            wscale: 1.0,
         };
         spline.build_net()?;
         Ok(spline)
@@ -376,7 +379,7 @@ impl TensorSpline {
     /// alike, and a power of two scales exactly), so that `w P` overflows or
     /// underflows only for inputs that float64 cannot carry at all; those are
     /// rejected.
-    fn build_net(&mut self) -> Result<()> {
+    pub(crate) fn build_net(&mut self) -> Result<()> {
         let rational = self.weights.is_some();
         let dim = self.dim;
         let stride = if rational { dim + 1 } else { dim };
@@ -429,6 +432,7 @@ impl TensorSpline {
         }
         self.net = net;
         self.stride = stride;
+        self.wscale = scale;
         Ok(())
     }
 

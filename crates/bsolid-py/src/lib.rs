@@ -178,6 +178,77 @@ impl PyTensorSpline {
             .map_err(value_error)?;
         to_array(py, out, shape)
     }
+
+    fn refine(&self, py: Python<'_>, direction: i64, values: Vec<f64>) -> PyResult<Self> {
+        wrap(py.detach(|| self.inner.refine(direction, &values)))
+    }
+    fn insert_knot(
+        &self,
+        py: Python<'_>,
+        direction: i64,
+        value: f64,
+        times: i64,
+    ) -> PyResult<Self> {
+        wrap(py.detach(|| self.inner.insert_knot(direction, value, times)))
+    }
+    fn elevate_degree(&self, py: Python<'_>, direction: i64, times: i64) -> PyResult<Self> {
+        wrap(py.detach(|| self.inner.elevate_degree(direction, times)))
+    }
+    fn clamped(&self, py: Python<'_>) -> PyResult<Self> {
+        wrap(py.detach(|| self.inner.clamped()))
+    }
+    fn split(&self, py: Python<'_>, direction: i64, value: f64) -> PyResult<(Self, Self)> {
+        let (a, b) = py
+            .detach(|| self.inner.split(direction, value))
+            .map_err(value_error)?;
+        Ok((Self { inner: a }, Self { inner: b }))
+    }
+    fn restrict(&self, py: Python<'_>, bounds: Vec<Option<(f64, f64)>>) -> PyResult<Self> {
+        wrap(py.detach(|| self.inner.restrict(&bounds)))
+    }
+    fn reverse(&self, direction: i64) -> PyResult<Self> {
+        wrap(self.inner.reverse(direction))
+    }
+    fn swap(&self, d1: i64, d2: i64) -> PyResult<Self> {
+        wrap(self.inner.swap(d1, d2))
+    }
+    fn affine(&self, a: Vec<f64>, b: Vec<f64>) -> PyResult<Self> {
+        wrap(self.inner.affine(&a, &b))
+    }
+    fn iso(&self, direction: i64, value: f64) -> PyResult<Self> {
+        wrap(self.inner.iso(direction, value))
+    }
+    fn boundary(&self) -> PyResult<Vec<Self>> {
+        Ok(self
+            .inner
+            .boundary()
+            .map_err(value_error)?
+            .into_iter()
+            .map(|inner| Self { inner })
+            .collect())
+    }
+}
+
+fn wrap(r: bsolid_core::Result<TensorSpline>) -> PyResult<PyTensorSpline> {
+    r.map(|inner| PyTensorSpline { inner }).map_err(value_error)
+}
+
+/// The rotation matrix by `angle` (about `axis` in 3-D), row-major.
+#[pyfunction]
+#[pyo3(signature = (dim, angle, axis=None))]
+fn rotation_matrix(dim: usize, angle: f64, axis: Option<Vec<f64>>) -> PyResult<Vec<f64>> {
+    bsolid_core::ops::rotation_matrix(dim, angle, axis.as_deref()).map_err(value_error)
+}
+
+/// Splits an affine or linear matrix into (A, b).
+#[pyfunction]
+fn split_affine(
+    dim: usize,
+    rows: usize,
+    cols: usize,
+    m: Vec<f64>,
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    bsolid_core::ops::split_affine(dim, rows, cols, &m).map_err(value_error)
 }
 
 /// `BSplineBasis[{degree, knots}, index, t]`, or its `deriv`-th derivative, at every t.
@@ -218,6 +289,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTensorSpline>()?;
     m.add_function(wrap_pyfunction!(basis_function, m)?)?;
     m.add_function(wrap_pyfunction!(default_knots, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(split_affine, m)?)?;
     m.add_function(wrap_pyfunction!(validate_knots, m)?)?;
     m.add("MAX_DERIV", bsolid_core::tensor::MAX_DERIV)?;
     Ok(())

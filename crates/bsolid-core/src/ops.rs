@@ -1,0 +1,840 @@
+//! Operations that return new splines: refinement (knot insertion, degree
+//! elevation), splitting and restriction, reversal and axis swaps, clamping,
+//! affine maps, and exact extraction of iso-surfaces, faces and edges.
+//!
+//! Every refinement runs the one-dimensional kernels of [`crate::refine`]
+//! along one axis of the homogeneous net. A closed direction is unrolled over
+//! several periods, refined as an open spline there, and its middle period is
+//! read back as the new periodic net, so closed stays closed.
+
+use crate::basis::BasisScratch;
+use crate::error::{Error, Result};
+use crate::knots::{validate, validate_periodic};
+use crate::refine::FatCurve;
+use crate::tensor::{dir_prefix, Direction, TensorSpline, DIRECTION_NAMES, PARAM_NAMES};
+
+/// Net extents along the three (padded) axes.
+fn net_shape(s: &TensorSpline) -> [usize; 3] {
+    [s.dirs[0].n_net(), s.dirs[1].n_net(), s.dirs[2].n_net()]
+}
+
+/// The canonical knot vector of a closed direction from its domain knots `d`
+/// (`n + 1` values, `d[0]` and `d[n]` the same point of the circle): `p` ghosts
+/// on each side by periodic extension, seam copies taken exactly.
+fn periodic_from_domain(d: &[f64], p: usize) -> Vec<f64> {
+    let n = d.len() - 1;
+    let period = d[n] - d[0];
+    let mut k = Vec::with_capacity(n + 2 * p + 1);
+    for i in 0..p {
+        // ghost i + 1 - p periods: d[n - p + i] - T
+        let j = n as isize - p as isize + i as isize;
+        let v = if j >= 0 {
+            let j = j as usize;
+            if d[j] == d[n] {
+                d[0]
+            } else {
+                d[j] - period
+            }
+        } else {
+            // more ghosts than knots per period: go around again
+            let j = (j.rem_euclid(n as isize)) as usize;
+            d[j] - period * (1 + (p - i - 1) / n) as f64
+        };
+        k.push(v);
+    }
+    k.extend_from_slice(d);
+    for i in 1..=p {
+        let v = if i <= n {
+            if d[i] == d[0] {
+                d[n]
+            } else {
+                d[i] + period
+            }
+        } else {
+            d[i % n] + period * (1 + i / n) as f64
+        };
+        k.push(v);
+    }
+    k
+}
+
+impl TensorSpline {
+    /// A new spline from a homogeneous wrapped net and its directions, the
+    /// user-facing points and weights derived from it (inverse of `build_net`).
+    pub(crate) fn from_net(
+        &self,
+        dirs: [Direction; 3],
+        shape: [usize; 3],
+        net: &[f64],
+    ) -> Result<TensorSpline> {
+        let c = self.stride;
+        let dim = self.dim;
+        let rational = self.is_rational();
+        let user: Vec<usize> = dirs.iter().map(|d| d.n).collect();
+        let count = user[0] * user[1] * user[2];
+        let mut cp = Vec::with_capacity(count * dim);
+        let mut w = Vec::with_capacity(if rational { count } else { 0 });
+        for i in 0..user[0] {
+            for j in 0..user[1] {
+                for k in 0..user[2] {
+                    let o = ((i * shape[1] + j) * shape[2] + k) * c;
+                    let h = if rational { net[o + dim] } else { 1.0 };
+                    for x in 0..dim {
+                        cp.push(net[o + x] / h);
+                    }
+                    if rational {
+                        w.push(h / self.wscale);
+                    }
+                }
+            }
+        }
+        for (d, dir) in dirs.iter().enumerate().take(self.ndir) {
+            let pre = dir_prefix(self.ndir, d);
+            if dir.closed {
+                validate_periodic(&pre, &dir.knots, dir.n, dir.degree)?;
+            } else {
+                validate(&pre, &dir.knots, dir.n, dir.degree)?;
+            }
+        }
+        let mut s = TensorSpline {
+            ndir: self.ndir,
+            dim,
+            dirs,
+            control_points: cp,
+            weights: if rational { Some(w) } else { None },
+            net: Vec::new(),
+            stride: 0,
+            wscale: 1.0,
+        };
+        s.build_net()?;
+        Ok(s)
+    }
+
+    /// The net as fat curves along `axis`: one per combination of the other
+    /// indices before it (`outer`), each point a row of everything after it.
+    fn fat_curves(&self, axis: usize) -> Vec<FatCurve> {
+        let shape = net_shape(self);
+        let outer: usize = shape[..axis].iter().product();
+        let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
+        let block = shape[axis] * inner;
+        let dir = &self.dirs[axis];
+        (0..outer)
+            .map(|o| FatCurve {
+                p: dir.degree,
+                knots: dir.knots.clone(),
+                pts: self.net[o * block..(o + 1) * block].to_vec(),
+                l: inner,
+            })
+            .collect()
+    }
+
+    /// Reassembles fat curves along `axis` into a spline whose direction
+    /// `axis` is `dir`; `net_n` is the new net extent along the axis.
+    fn with_axis(&self, axis: usize, curves: &[FatCurve], dir: Direction) -> Result<TensorSpline> {
+        let mut shape = net_shape(self);
+        shape[axis] = dir.n_net();
+        let mut net = Vec::with_capacity(shape.iter().product::<usize>() * self.stride);
+        for c in curves {
+            net.extend_from_slice(&c.pts[..shape[axis] * c.l]);
+        }
+        let mut dirs = self.dirs.clone();
+        dirs[axis] = dir;
+        self.from_net(dirs, shape, &net)
+    }
+
+    /// Applies `op` along `axis`. For a closed direction the op runs on an
+    /// unrolled copy of `periods` periods (`images` gives it the period
+    /// index), and the middle period is read back with the new domain knots
+    /// `new_domain` (top-side seam convention, see `periodic_from_domain`).
+    fn along_axis(
+        &self,
+        axis: usize,
+        open_op: &dyn Fn(&FatCurve) -> FatCurve,
+        closed_op: &dyn Fn(&FatCurve, &[f64], usize, usize) -> FatCurve,
+        new_domain: Option<Vec<f64>>,
+    ) -> Result<TensorSpline> {
+        let dir = &self.dirs[axis];
+        let curves = self.fat_curves(axis);
+        if !dir.closed {
+            let out: Vec<FatCurve> = curves.iter().map(open_op).collect();
+            let first = &out[0];
+            let n = first.n();
+            let d = Direction::new(first.p, first.knots.clone(), n, false);
+            return self.with_axis(axis, &out, d);
+        }
+        let (p, n) = (dir.degree, dir.n);
+        let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
+        let period = dom[n] - dom[0];
+        let new_dom = new_domain.unwrap_or_else(|| dom.clone());
+        // enough periods that the middle window never sees the ends
+        let reach = new_dom.len() + 2 * (p + 4);
+        let half = reach.div_ceil(n) + 1;
+        let periods = 2 * half + 1;
+        let mid = half;
+        // unrolled knots: stored ones, then shifted copies
+        let total = periods * n + 2 * p + 1;
+        let mut tau = dir.knots.clone();
+        while tau.len() < total {
+            let i = tau.len();
+            tau.push(tau[i - n] + period);
+        }
+        let seam = tau[mid * n + p];
+        let mut out = Vec::with_capacity(curves.len());
+        for c in &curves {
+            let l = c.l;
+            let mut pts = Vec::with_capacity((periods * n + p) * l);
+            for j in 0..periods * n + p {
+                let src = j % n;
+                pts.extend_from_slice(&c.pts[src * l..(src + 1) * l]);
+            }
+            let un = FatCurve {
+                p,
+                knots: tau.clone(),
+                pts,
+                l,
+            };
+            out.push(closed_op(&un, &tau, periods, n));
+        }
+        let r = &out[0];
+        let np = r.p;
+        let n_new = new_dom.len() - 1;
+        let first = r
+            .knots
+            .iter()
+            .position(|&k| k == seam)
+            .ok_or_else(|| Error::Invalid {
+                param: DIRECTION_NAMES[axis].into(),
+                message: "closed refinement lost its seam (internal error)".into(),
+            })?;
+        let top = new_dom
+            .iter()
+            .rev()
+            .take_while(|&&k| k == new_dom[n_new])
+            .count();
+        let o = (first + top - 1)
+            .checked_sub(np)
+            .ok_or_else(|| Error::Invalid {
+                param: DIRECTION_NAMES[axis].into(),
+                message: "closed refinement window out of range (internal error)".into(),
+            })?;
+        let knots = periodic_from_domain(&new_dom, np);
+        let window: Vec<FatCurve> = out
+            .iter()
+            .map(|c| FatCurve {
+                p: np,
+                knots: knots.clone(),
+                pts: c.pts[o * c.l..(o + n_new + np) * c.l].to_vec(),
+                l: c.l,
+            })
+            .collect();
+        let d = Direction::new(np, knots, n_new, true);
+        self.with_axis(axis, &window, d)
+    }
+
+    fn check_direction(&self, direction: i64) -> Result<usize> {
+        if !(0..self.ndir as i64).contains(&direction) {
+            let names: Vec<&str> = DIRECTION_NAMES[..self.ndir].to_vec();
+            return Err(Error::Invalid {
+                param: "direction".into(),
+                message: format!(
+                    "must be one of {names:?} (0 to {}), got {direction}",
+                    self.ndir - 1
+                ),
+            });
+        }
+        Ok(direction as usize)
+    }
+
+    /// Inserts knots (each value as often as it appears) in direction
+    /// `direction` in one pass (Piegl & Tiller A5.4); the geometry is unchanged.
+    ///
+    /// # Errors
+    /// A bad direction, a value not finite or outside the domain, or a
+    /// resulting multiplicity above the degree.
+    pub fn refine(&self, direction: i64, values: &[f64]) -> Result<TensorSpline> {
+        let axis = self.check_direction(direction)?;
+        let dir = &self.dirs[axis];
+        let (lo, hi) = dir.domain();
+        let pre = dir_prefix(self.ndir, axis);
+        let mut xs = values.to_vec();
+        for (k, &x) in xs.iter().enumerate() {
+            if !(lo <= x && x <= hi) {
+                if !x.is_finite() {
+                    return Err(Error::NonFinite {
+                        param: "values".into(),
+                        at: format!("[{k}]"),
+                        value: x,
+                    });
+                }
+                return Err(Error::OutsideDomain {
+                    name: PARAM_NAMES[axis],
+                    at: format!("values[{k}]"),
+                    value: x,
+                    dir: pre,
+                    lo,
+                    hi,
+                });
+            }
+        }
+        xs.sort_by(f64::total_cmp);
+        if xs.is_empty() {
+            return Ok(self.clone());
+        }
+        let p = dir.degree;
+        let limit = p.max(1);
+        // multiplicity after insertion (a closed direction's seam counts once)
+        let mut i = 0;
+        while i < xs.len() {
+            let x = xs[i];
+            let added = xs[i..].iter().take_while(|&&y| y == x).count();
+            let existing = if dir.closed && (x == lo || x == hi) {
+                let dom = &dir.knots[p..=dir.n + p];
+                dom.iter().filter(|&&k| k == lo).count() + dom.iter().filter(|&&k| k == hi).count()
+                    - 1
+            } else {
+                dir.knots.iter().filter(|&&k| k == x).count()
+            };
+            let end = !dir.closed && (x == lo || x == hi);
+            let max = if end { p + 1 } else { limit };
+            if existing + added > max {
+                return Err(Error::Invalid {
+                    param: "times".into(),
+                    message: format!(
+                        "too large: {pre}knot {x} has multiplicity {existing}; inserting it {added} more time(s) exceeds the {} of {max} for degree {p}",
+                        if end { "end limit" } else { "limit" }
+                    ),
+                });
+            }
+            i += added;
+        }
+        if !dir.closed {
+            let op = |c: &FatCurve| c.refine(&xs);
+            return self.along_axis(axis, &op, &|c, _, _, _| c.clone(), None);
+        }
+        // closed: insert every image; seam values go to the top of the domain
+        let n = dir.n;
+        let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
+        let mut new_dom = dom.clone();
+        for &x in &xs {
+            let x = if x == lo { hi } else { x };
+            let at = new_dom.partition_point(|&k| k <= x);
+            new_dom.insert(at, x);
+        }
+        let xs2: Vec<f64> = xs.iter().map(|&x| if x == lo { hi } else { x }).collect();
+        let closed_op = move |c: &FatCurve, tau: &[f64], periods: usize, n: usize| {
+            let mut imgs = Vec::new();
+            for k in 0..periods {
+                for &x in &xs2 {
+                    // the image in period k, anchored at the knot at or below x
+                    let j = dom.partition_point(|&d| d <= x).saturating_sub(1).min(n);
+                    let base = tau[p + j + k * n];
+                    let v = base + (x - dom[j]);
+                    if v >= tau[p] && v <= tau[periods * n + p] {
+                        imgs.push(v);
+                    }
+                }
+            }
+            imgs.sort_by(f64::total_cmp);
+            c.refine(&imgs)
+        };
+        self.along_axis(axis, &|c| c.clone(), &closed_op, Some(new_dom))
+    }
+
+    /// Inserts `value` `times` times in direction `direction`.
+    ///
+    /// # Errors
+    /// As [`refine`](Self::refine), and a negative `times`.
+    pub fn insert_knot(&self, direction: i64, value: f64, times: i64) -> Result<TensorSpline> {
+        if times < 0 {
+            return Err(Error::Invalid {
+                param: "times".into(),
+                message: format!("must be a non-negative integer, got {times}"),
+            });
+        }
+        if times as u64 > 64 {
+            let axis = self.check_direction(direction)?;
+            return Err(Error::Invalid {
+                param: "times".into(),
+                message: format!(
+                    "too large: {times} exceeds the degree {}",
+                    self.dirs[axis].degree
+                ),
+            });
+        }
+        self.refine(direction, &vec![value; times as usize])
+    }
+
+    /// Raises the degree of direction `direction` by `times` (Piegl & Tiller
+    /// A5.9); the geometry is unchanged. An unclamped open direction comes back
+    /// clamped at its domain ends; a closed one stays closed.
+    ///
+    /// # Errors
+    /// A bad direction or a negative `times`.
+    pub fn elevate_degree(&self, direction: i64, times: i64) -> Result<TensorSpline> {
+        let axis = self.check_direction(direction)?;
+        if !(0..=32).contains(&times) {
+            return Err(Error::Invalid {
+                param: "times".into(),
+                message: format!("must be an integer in [0, 32], got {times}"),
+            });
+        }
+        let t = times as usize;
+        if t == 0 {
+            return Ok(self.clone());
+        }
+        let dir = &self.dirs[axis];
+        if dir.degree == 0 && (dir.n > 1 || dir.closed) {
+            return Err(Error::Invalid {
+                param: "direction".into(),
+                message: format!(
+                    "{}has degree 0 with {} pieces: a piecewise-constant spline is discontinuous, and elevating it would need knots of multiplicity degree + 1",
+                    dir_prefix(self.ndir, axis),
+                    dir.n
+                ),
+            });
+        }
+        if !dir.closed {
+            let op = move |c: &FatCurve| c.clamp().elevate(t);
+            return self.along_axis(axis, &op, &|c, _, _, _| c.clone(), None);
+        }
+        let (p, n) = (dir.degree, dir.n);
+        let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
+        // each distinct knot of the period gains t copies; the seam's go on top
+        let mut new_dom = Vec::new();
+        for (i, &k) in dom.iter().enumerate() {
+            new_dom.push(k);
+            let last_of_run = i + 1 == dom.len() || dom[i + 1] != k;
+            if last_of_run && i > 0 && !(k == dom[0]) {
+                new_dom.extend(std::iter::repeat_n(k, t));
+            }
+        }
+        let closed_op = move |c: &FatCurve, _: &[f64], _: usize, _: usize| c.clamp().elevate(t);
+        self.along_axis(axis, &|c| c.clone(), &closed_op, Some(new_dom))
+    }
+
+    /// The same geometry with every direction open and clamped at its domain
+    /// ends (a closed direction becomes an open one over one period).
+    ///
+    /// # Errors
+    /// None for a valid spline; the signature allows internal checks.
+    pub fn clamped(&self) -> Result<TensorSpline> {
+        let mut s = self.clone();
+        for axis in 0..self.ndir {
+            let dir = s.dirs[axis].clone();
+            let k = &dir.knots;
+            let p = dir.degree;
+            let is_clamped = !dir.closed && k[0] == k[p] && k[k.len() - 1] == k[k.len() - 1 - p];
+            if is_clamped {
+                continue;
+            }
+            let curves = s.fat_curves(axis);
+            let out: Vec<FatCurve> = curves.iter().map(FatCurve::clamp).collect();
+            let d = Direction::new(p, out[0].knots.clone(), out[0].n(), false);
+            s = s.with_axis(axis, &out, d)?;
+        }
+        Ok(s)
+    }
+
+    /// Splits at `value` (strictly inside the domain of `direction`) into the
+    /// parts before and after it, both clamped in that direction.
+    ///
+    /// # Errors
+    /// A bad direction, or a value not strictly inside the domain.
+    pub fn split(&self, direction: i64, value: f64) -> Result<(TensorSpline, TensorSpline)> {
+        let axis = self.check_direction(direction)?;
+        let (lo, hi) = self.dirs[axis].domain();
+        if !(lo < value && value < hi) {
+            return Err(Error::Invalid {
+                param: "value".into(),
+                message: format!(
+                    "must lie strictly inside the {}domain ({lo}, {hi}), got {value}",
+                    dir_prefix(self.ndir, axis)
+                ),
+            });
+        }
+        let base = if self.dirs[axis].closed {
+            self.clamped_axis(axis)?
+        } else {
+            self.clone()
+        };
+        let curves: Vec<FatCurve> = base.fat_curves(axis).iter().map(FatCurve::clamp).collect();
+        let parts: Vec<(FatCurve, FatCurve)> = curves.iter().map(|c| c.split(value)).collect();
+        let left: Vec<FatCurve> = parts.iter().map(|p| p.0.clone()).collect();
+        let right: Vec<FatCurve> = parts.iter().map(|p| p.1.clone()).collect();
+        let p = base.dirs[axis].degree;
+        let a = base.with_axis(
+            axis,
+            &left,
+            Direction::new(p, left[0].knots.clone(), left[0].n(), false),
+        )?;
+        let b = base.with_axis(
+            axis,
+            &right,
+            Direction::new(p, right[0].knots.clone(), right[0].n(), false),
+        )?;
+        Ok((a, b))
+    }
+
+    fn clamped_axis(&self, axis: usize) -> Result<TensorSpline> {
+        let curves: Vec<FatCurve> = self.fat_curves(axis).iter().map(FatCurve::clamp).collect();
+        let d = Direction::new(
+            self.dirs[axis].degree,
+            curves[0].knots.clone(),
+            curves[0].n(),
+            false,
+        );
+        self.with_axis(axis, &curves, d)
+    }
+
+    /// The part over a sub-domain: `bounds[d] = Some((lo, hi))` restricts
+    /// direction `d`, `None` keeps it.
+    ///
+    /// # Errors
+    /// Bounds outside the domain or with `lo >= hi`.
+    pub fn restrict(&self, bounds: &[Option<(f64, f64)>]) -> Result<TensorSpline> {
+        if bounds.len() != self.ndir {
+            return Err(Error::Invalid {
+                param: "domain".into(),
+                message: format!(
+                    "needs one (lo, hi) or None per direction ({}), got {}",
+                    self.ndir,
+                    bounds.len()
+                ),
+            });
+        }
+        let mut s = self.clone();
+        for (axis, b) in bounds.iter().enumerate() {
+            let Some((lo, hi)) = *b else { continue };
+            let (dlo, dhi) = s.dirs[axis].domain();
+            if !(dlo <= lo && lo < hi && hi <= dhi) {
+                return Err(Error::Invalid {
+                    param: "domain".into(),
+                    message: format!(
+                        "{}bounds must satisfy {dlo} <= lo < hi <= {dhi}, got ({lo}, {hi})",
+                        dir_prefix(self.ndir, axis)
+                    ),
+                });
+            }
+            if lo == dlo && hi == dhi {
+                continue;
+            }
+            if lo > dlo {
+                s = s.split(axis as i64, lo)?.1;
+            } else if s.dirs[axis].closed {
+                s = s.clamped_axis(axis)?;
+            }
+            if hi < dhi {
+                s = s.split(axis as i64, hi)?.0;
+            }
+        }
+        Ok(s)
+    }
+
+    /// The same geometry traversed backwards in `direction`: `r'(u) = r(lo + hi - u)`.
+    ///
+    /// # Errors
+    /// A bad direction.
+    pub fn reverse(&self, direction: i64) -> Result<TensorSpline> {
+        let axis = self.check_direction(direction)?;
+        let dir = &self.dirs[axis];
+        let (lo, hi) = dir.domain();
+        // the domain ends swap exactly; other knots are mirrored
+        let knots: Vec<f64> = dir
+            .knots
+            .iter()
+            .rev()
+            .map(|&k| {
+                if k == lo {
+                    hi
+                } else if k == hi {
+                    lo
+                } else {
+                    (lo + hi) - k
+                }
+            })
+            .collect();
+        let out: Vec<FatCurve> = self
+            .fat_curves(axis)
+            .into_iter()
+            .map(|c| {
+                let n = c.n();
+                let mut pts = Vec::with_capacity(c.pts.len());
+                for i in (0..n).rev() {
+                    pts.extend_from_slice(&c.pts[i * c.l..(i + 1) * c.l]);
+                }
+                FatCurve { pts, ..c }
+            })
+            .collect();
+        let d = Direction::new(dir.degree, knots, dir.n, dir.closed);
+        self.with_axis(axis, &out, d)
+    }
+
+    /// Exchanges two parametric directions.
+    ///
+    /// # Errors
+    /// A bad direction.
+    pub fn swap(&self, d1: i64, d2: i64) -> Result<TensorSpline> {
+        let (a, b) = (self.check_direction(d1)?, self.check_direction(d2)?);
+        if a == b {
+            return Ok(self.clone());
+        }
+        let shape = net_shape(self);
+        let mut perm = [0usize, 1, 2];
+        perm.swap(a, b);
+        let new_shape = [shape[perm[0]], shape[perm[1]], shape[perm[2]]];
+        let c = self.stride;
+        let mut net = vec![0.0; self.net.len()];
+        for i in 0..shape[0] {
+            for j in 0..shape[1] {
+                for k in 0..shape[2] {
+                    let old = [i, j, k];
+                    let new = [old[perm[0]], old[perm[1]], old[perm[2]]];
+                    let src = ((i * shape[1] + j) * shape[2] + k) * c;
+                    let dst = ((new[0] * new_shape[1] + new[1]) * new_shape[2] + new[2]) * c;
+                    net[dst..dst + c].copy_from_slice(&self.net[src..src + c]);
+                }
+            }
+        }
+        let mut dirs = self.dirs.clone();
+        dirs.swap(a, b);
+        self.from_net(dirs, new_shape, &net)
+    }
+
+    /// Applies `x -> A x + b` to the control points (`a` row-major `dim x dim`);
+    /// weights are unchanged, so this is exact for rational splines too.
+    ///
+    /// # Errors
+    /// Wrong sizes or non-finite entries.
+    pub fn affine(&self, a: &[f64], b: &[f64]) -> Result<TensorSpline> {
+        let dim = self.dim;
+        if a.len() != dim * dim || b.len() != dim {
+            return Err(Error::Invalid {
+                param: "matrix".into(),
+                message: format!(
+                    "must be {dim} x {dim} (or {} x {} affine) for points of dimension {dim}",
+                    dim + 1,
+                    dim + 1
+                ),
+            });
+        }
+        crate::error::check_finite("matrix", a, &[dim, dim])?;
+        crate::error::check_finite("vector", b, &[dim])?;
+        let cp: Vec<f64> = self
+            .control_points
+            .chunks_exact(dim)
+            .flat_map(|p| {
+                (0..dim).map(move |i| (0..dim).map(|j| a[i * dim + j] * p[j]).sum::<f64>() + b[i])
+            })
+            .collect();
+        let mut s = TensorSpline {
+            control_points: cp,
+            ..self.clone()
+        };
+        s.build_net()?;
+        Ok(s)
+    }
+
+    /// The spline with one direction fixed at `value`: an exact spline of one
+    /// direction fewer (the net contracted with the basis values at `value`).
+    ///
+    /// # Errors
+    /// A bad direction, a curve (no lower kind), or a value outside the domain.
+    pub fn iso(&self, direction: i64, value: f64) -> Result<TensorSpline> {
+        let axis = self.check_direction(direction)?;
+        if self.ndir == 1 {
+            return Err(Error::Invalid {
+                param: "direction".into(),
+                message: "a curve has no iso-curves; evaluate it instead".into(),
+            });
+        }
+        let dir = &self.dirs[axis];
+        let (lo, hi) = dir.domain();
+        if !(lo <= value && value <= hi) {
+            if !value.is_finite() {
+                return Err(Error::NonFinite {
+                    param: "value".into(),
+                    at: "value".into(),
+                    value,
+                });
+            }
+            return Err(Error::OutsideDomain {
+                name: PARAM_NAMES[axis],
+                at: "value".into(),
+                value,
+                dir: dir_prefix(self.ndir, axis),
+                lo,
+                hi,
+            });
+        }
+        let p = dir.degree;
+        let span = dir.span(value);
+        let mut sc = BasisScratch::new(p);
+        let mut nb = vec![0.0; p + 1];
+        dir.basis_into(span, value, &mut sc, &mut nb);
+        let shape = net_shape(self);
+        let outer: usize = shape[..axis].iter().product();
+        let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
+        let mut net = vec![0.0; outer * inner];
+        for o in 0..outer {
+            let dst = &mut net[o * inner..(o + 1) * inner];
+            for (i, &b) in nb.iter().enumerate() {
+                let row = (o * shape[axis] + span - p + i) * inner;
+                for (x, &y) in dst.iter_mut().zip(&self.net[row..row + inner]) {
+                    *x += b * y;
+                }
+            }
+        }
+        // drop the axis: remaining directions keep their order, padded at the end
+        let mut dirs: Vec<Direction> = (0..3)
+            .filter(|&d| d != axis)
+            .map(|d| self.dirs[d].clone())
+            .collect();
+        dirs.push(Direction::trivial());
+        let mut new_shape = [1usize; 3];
+        let mut k = 0;
+        for d in 0..3 {
+            if d != axis {
+                new_shape[k] = shape[d];
+                k += 1;
+            }
+        }
+        let lower = TensorSpline {
+            ndir: self.ndir - 1,
+            ..self.clone()
+        };
+        lower.from_net(
+            [dirs[0].clone(), dirs[1].clone(), dirs[2].clone()],
+            new_shape,
+            &net,
+        )
+    }
+
+    /// The boundary faces (solid) or edges (surface) in the order
+    /// u0, u1, v0, v1, w0, w1: `iso` at each end of each direction.
+    ///
+    /// # Errors
+    /// A curve.
+    pub fn boundary(&self) -> Result<Vec<TensorSpline>> {
+        let mut out = Vec::with_capacity(2 * self.ndir);
+        for d in 0..self.ndir {
+            let (lo, hi) = self.dirs[d].domain();
+            out.push(self.iso(d as i64, lo)?);
+            out.push(self.iso(d as i64, hi)?);
+        }
+        Ok(out)
+    }
+}
+
+/// The rotation matrix (row-major) by `angle` radians: in the plane for
+/// `dim == 2` (no axis), about the unit vector along `axis` for `dim == 3`
+/// (Rodrigues' formula, right-handed).
+///
+/// # Errors
+/// Other dimensions, a non-finite angle, or a zero or non-finite axis.
+pub fn rotation_matrix(dim: usize, angle: f64, axis: Option<&[f64]>) -> Result<Vec<f64>> {
+    if !angle.is_finite() {
+        return Err(Error::NonFinite {
+            param: "angle".into(),
+            at: "angle".into(),
+            value: angle,
+        });
+    }
+    let (c, s) = (angle.cos(), angle.sin());
+    match (dim, axis) {
+        (2, None) => Ok(vec![c, -s, s, c]),
+        (3, Some(a)) if a.len() == 3 => {
+            crate::error::check_finite("axis", a, &[3])?;
+            let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            if !(norm > 0.0) || !norm.is_finite() {
+                return Err(Error::Invalid {
+                    param: "axis".into(),
+                    message: format!("must be a non-zero vector, got {a:?}"),
+                });
+            }
+            let (x, y, z) = (a[0] / norm, a[1] / norm, a[2] / norm);
+            let t = 1.0 - c;
+            Ok(vec![
+                c + x * x * t,
+                x * y * t - z * s,
+                x * z * t + y * s,
+                y * x * t + z * s,
+                c + y * y * t,
+                y * z * t - x * s,
+                z * x * t - y * s,
+                z * y * t + x * s,
+                c + z * z * t,
+            ])
+        }
+        (3, _) => Err(Error::Invalid {
+            param: "axis".into(),
+            message: "a rotation in 3-D needs an axis of 3 components".into(),
+        }),
+        (2, Some(_)) => Err(Error::Invalid {
+            param: "axis".into(),
+            message: "a rotation in the plane takes no axis".into(),
+        }),
+        _ => Err(Error::Invalid {
+            param: "rotate".into(),
+            message: format!("is defined for points of dimension 2 or 3, got {dim}"),
+        }),
+    }
+}
+
+/// Splits a `(dim + 1) x (dim + 1)` affine matrix (last row `0 ... 0 1`) or a
+/// `dim x dim` linear one into `(A, b)`.
+///
+/// # Errors
+/// Any other size, or an affine matrix whose last row is not `0 ... 0 1`.
+pub fn split_affine(
+    dim: usize,
+    rows: usize,
+    cols: usize,
+    m: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    if rows == dim && cols == dim {
+        return Ok((m.to_vec(), vec![0.0; dim]));
+    }
+    if rows == dim + 1 && cols == dim + 1 {
+        let last = &m[dim * (dim + 1)..];
+        if last[..dim].iter().any(|&x| x != 0.0) || last[dim] != 1.0 {
+            return Err(Error::Invalid {
+                param: "matrix".into(),
+                message: format!("must be affine: its last row must be (0, ..., 0, 1), got {last:?} (a projective map would change the weights)"),
+            });
+        }
+        let mut a = Vec::with_capacity(dim * dim);
+        let mut b = Vec::with_capacity(dim);
+        for i in 0..dim {
+            a.extend_from_slice(&m[i * (dim + 1)..i * (dim + 1) + dim]);
+            b.push(m[i * (dim + 1) + dim]);
+        }
+        return Ok((a, b));
+    }
+    Err(Error::Invalid {
+        param: "matrix".into(),
+        message: format!(
+            "must be {dim} x {dim} or {} x {} for points of dimension {dim}, got {rows} x {cols}",
+            dim + 1,
+            dim + 1
+        ),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn periodic_canonical_vectors() {
+        let d: Vec<f64> = (0..=4).map(|i| f64::from(i) / 4.0).collect();
+        assert_eq!(
+            periodic_from_domain(&d, 2),
+            vec![-0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
+        );
+        let circle = [0.0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1.0, 1.0];
+        assert_eq!(
+            periodic_from_domain(&circle, 2),
+            vec![-0.25, 0.0, 0.0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1.0, 1.0, 1.25, 1.25]
+        );
+    }
+}
