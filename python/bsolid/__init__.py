@@ -6,8 +6,8 @@
 array([1., 1., 1.])
 """
 
-from . import knots
+from . import knots, shapes
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface, basis
 
-__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "knots"]
+__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "knots", "shapes"]
 __version__ = "0.1.0"

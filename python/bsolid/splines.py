@@ -529,6 +529,87 @@ class BSplineSolid(_TensorProduct):
     _NDIR = 3
     __slots__ = ()
 
+    # ----- analysis -----------------------------------------------------------
+    def volume(self) -> float:
+        """The volume, the integral of ``|det J|`` by Gauss quadrature over knot spans:
+        exact (2p + 1 points per span) for polynomial solids; for rational ones the
+        rule is refined until two successive values agree to 1e-15 relative."""
+        return self._s.volume_centroid()[0]
+
+    def centroid(self) -> np.ndarray:
+        """The centre of mass of the solid of unit density (same quadrature as :meth:`volume`)."""
+        return np.array(self._s.volume_centroid()[1])
+
+    def quadrature(self, points_per_span=None):
+        """A composite Gauss rule over the solid: ``(params, points, weights)`` with
+        weights ``w_gauss |det J|``, so that ``sum f(points) * weights`` integrates f.
+
+        ``points_per_span``: one count or one per direction; default ``2 p + 1``
+        per direction (plus 6 for a rational solid)."""
+        if points_per_span is None:
+            extra = 6 if self.rational else 0
+            nq = [2 * p + 1 + extra for p in self.degree]
+        else:
+            nq = [as_int(k, "points_per_span") for k in np.broadcast_to(np.asarray(points_per_span, dtype=object), (3,))]
+            if min(nq) < 1:
+                raise ValueError(f"points_per_span must be at least 1, got {nq}")
+        return self._s.quadrature(nq)
+
+    def integrate(self, f, points_per_span=None):
+        """The integral of ``f`` over the solid: ``f`` takes points of shape (N, 3)
+        and returns (N,) or (N, k) values (vectorised, called once)."""
+        _, pts, w = self.quadrature(points_per_span)
+        vals = np.asarray(f(pts), dtype=float)
+        if vals.shape[:1] != (len(w),):
+            raise ValueError(f"f must return one value (or row) per point, got shape {vals.shape} for {len(w)} points")
+        return np.tensordot(w, vals, axes=(0, 0))
+
+    def jacobian_determinant(self, params) -> np.ndarray:
+        """``det J`` at each row of ``params`` (shape (..., 3)) -> (...,)."""
+        p, lead = self._params(params)
+        return self._s.jacobian_determinant(p).reshape(lead)
+
+    def validity_report(self, samples=4) -> "ValidityReport":
+        """Sample ``det J`` in every knot-span cell (``samples^3`` interior Gauss
+        points, plus corners, edge and face midpoints) and report folded cells
+        (``det J`` changes sign or vanishes inside) and degenerate ones (``det J``
+        vanishes on the cell boundary, like a collapsed axis or pole)."""
+        from .analysis import ValidityReport
+
+        return ValidityReport.from_cells(self._s.cell_jacobians(as_int(samples, "samples")), self)
+
+    def is_valid(self) -> bool:
+        """True when no knot-span cell is folded (see :meth:`validity_report`)."""
+        return self.validity_report().valid
+
+    def invert(self, points, tol=None):
+        """Parameters of physical points, by Newton's method from the nearest
+        samples of a grid (4 per knot span), kept inside the domain.
+
+        Returns
+        -------
+        params : ndarray (..., 3)
+            The parameters found; for a point outside the solid, those of the
+            closest point the iteration reached.
+        converged : ndarray (...,) of bool
+            ``|r(params) - point| <= tol``.
+        distance : ndarray (...,)
+            ``|r(params) - point|``.
+
+        ``tol`` defaults to ``1e-12`` times the size of the control net."""
+        pts = as_float_array(points, "points")
+        if pts.ndim == 0 or pts.shape[-1] != 3:
+            raise ValueError(f"points must have shape (..., 3), got shape {pts.shape}")
+        lead = pts.shape[:-1]
+        if tol is None:
+            tol = 1e-12 * max(1.0, float(np.abs(self.control_points).max()))
+        params, conv, dist = self._s.invert(pts.reshape(-1, 3), float(tol))
+        return params.reshape(*lead, 3), np.array(conv, dtype=bool).reshape(lead), dist.reshape(lead)
+
+    def contains(self, points, tol=None) -> np.ndarray:
+        """Whether each point lies in the solid (boundary included): inversion converges."""
+        return self.invert(points, tol)[1]
+
     def edges(self):
         """The twelve boundary curves: four along u (at (v, w) = (v0, w0), (v1, w0),
         (v0, w1), (v1, w1)), then four along v (at (u, w) in the same pattern),

@@ -18,11 +18,13 @@
 //! assert_eq!(curve.evaluate(&[0.5]).unwrap(), vec![1.0, 1.0]);
 //! ```
 
+pub mod analysis;
 pub mod basis;
 pub mod error;
 pub mod knots;
 pub mod ops;
 mod refine;
+pub mod shapes;
 pub mod tensor;
 
 pub use error::{Error, Result};

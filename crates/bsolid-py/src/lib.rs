@@ -2,7 +2,7 @@
 //! `bsolid-core`, nothing else. Every core error becomes a `ValueError` with
 //! the core's message; the heavy work runs with the GIL released.
 
-use bsolid_core::{basis, Error, SplineInput, TensorSpline};
+use bsolid_core::{basis, shapes, Error, SplineInput, TensorSpline};
 use numpy::{
     IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
     PyUntypedArrayMethods,
@@ -218,6 +218,90 @@ impl PyTensorSpline {
     fn iso(&self, direction: i64, value: f64) -> PyResult<Self> {
         wrap(self.inner.iso(direction, value))
     }
+    fn volume_centroid(&self, py: Python<'_>) -> PyResult<(f64, [f64; 3])> {
+        py.detach(|| self.inner.volume_centroid())
+            .map_err(value_error)
+    }
+    #[allow(clippy::type_complexity)]
+    fn quadrature<'py>(
+        &self,
+        py: Python<'py>,
+        nq: [usize; 3],
+    ) -> PyResult<(
+        Bound<'py, PyArrayDyn<f64>>,
+        Bound<'py, PyArrayDyn<f64>>,
+        Bound<'py, PyArrayDyn<f64>>,
+    )> {
+        let q = py
+            .detach(|| self.inner.quadrature(nq))
+            .map_err(value_error)?;
+        let n = q.weights.len();
+        Ok((
+            to_array(py, q.params, vec![n, 3])?,
+            to_array(py, q.points, vec![n, 3])?,
+            to_array(py, q.weights, vec![n])?,
+        ))
+    }
+    fn jacobian_determinant<'py>(
+        &self,
+        py: Python<'py>,
+        params: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = params.shape().first().copied().unwrap_or(0);
+        let p = slice(&params, "params")?;
+        let out = py
+            .detach(|| self.inner.jacobian_determinant(p))
+            .map_err(value_error)?;
+        to_array(py, out, vec![n])
+    }
+    #[allow(clippy::type_complexity)]
+    fn cell_jacobians(
+        &self,
+        py: Python<'_>,
+        k: usize,
+    ) -> PyResult<Vec<([usize; 3], [(f64, f64); 3], f64, f64, [f64; 3], f64)>> {
+        let cells = py
+            .detach(|| self.inner.cell_jacobians(k))
+            .map_err(value_error)?;
+        Ok(cells
+            .into_iter()
+            .map(|c| {
+                (
+                    c.index,
+                    c.bounds,
+                    c.min_interior,
+                    c.max_interior,
+                    c.argmin,
+                    c.min_abs_boundary,
+                )
+            })
+            .collect())
+    }
+    #[allow(clippy::type_complexity)]
+    fn invert<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArrayDyn<'py, f64>,
+        tol: f64,
+    ) -> PyResult<(
+        Bound<'py, PyArrayDyn<f64>>,
+        Vec<bool>,
+        Bound<'py, PyArrayDyn<f64>>,
+    )> {
+        let n = points.shape().first().copied().unwrap_or(0);
+        let p = slice(&points, "points")?;
+        let r = py
+            .detach(|| self.inner.invert(p, tol))
+            .map_err(value_error)?;
+        let params: Vec<f64> = r.iter().flat_map(|x| x.params).collect();
+        let conv: Vec<bool> = r.iter().map(|x| x.converged).collect();
+        let dist: Vec<f64> = r.iter().map(|x| x.distance).collect();
+        Ok((
+            to_array(py, params, vec![n, 3])?,
+            conv,
+            to_array(py, dist, vec![n])?,
+        ))
+    }
     fn boundary(&self) -> PyResult<Vec<Self>> {
         Ok(self
             .inner
@@ -231,6 +315,89 @@ impl PyTensorSpline {
 
 fn wrap(r: bsolid_core::Result<TensorSpline>) -> PyResult<PyTensorSpline> {
     r.map(|inner| PyTensorSpline { inner }).map_err(value_error)
+}
+
+/// Exact shapes and spline-building operations (`bsolid_core::shapes`).
+#[pyfunction]
+fn shape_box(origin: [f64; 3], size: [f64; 3]) -> PyResult<PyTensorSpline> {
+    wrap(shapes::make_box(origin, size))
+}
+#[pyfunction]
+fn shape_cylinder(
+    radius: f64,
+    inner_radius: f64,
+    height: f64,
+    angle: f64,
+    z0: f64,
+) -> PyResult<PyTensorSpline> {
+    wrap(shapes::cylinder(radius, inner_radius, height, angle, z0))
+}
+#[pyfunction]
+fn shape_torus(major: f64, minor: f64, inner_minor: f64, angle: f64) -> PyResult<PyTensorSpline> {
+    wrap(shapes::torus(major, minor, inner_minor, angle))
+}
+#[pyfunction]
+fn shape_sphere(radius: f64, inner_radius: f64) -> PyResult<PyTensorSpline> {
+    wrap(shapes::sphere(radius, inner_radius))
+}
+#[pyfunction]
+fn shape_helix(
+    py: Python<'_>,
+    radius: f64,
+    tube_radius: f64,
+    inner_tube_radius: f64,
+    pitch: f64,
+    turns: f64,
+    tolerance: f64,
+) -> PyResult<(PyTensorSpline, f64)> {
+    let (s, dev) = py
+        .detach(|| {
+            shapes::helix(
+                radius,
+                tube_radius,
+                inner_tube_radius,
+                pitch,
+                turns,
+                tolerance,
+            )
+        })
+        .map_err(value_error)?;
+    Ok((PyTensorSpline { inner: s }, dev))
+}
+#[pyfunction]
+fn op_extrude(s: &PyTensorSpline, vector: [f64; 3]) -> PyResult<PyTensorSpline> {
+    wrap(shapes::extrude(&s.inner, vector))
+}
+#[pyfunction]
+fn op_revolve(
+    s: &PyTensorSpline,
+    point: [f64; 3],
+    axis: [f64; 3],
+    angle: f64,
+) -> PyResult<PyTensorSpline> {
+    wrap(shapes::revolve(&s.inner, point, axis, angle))
+}
+#[pyfunction]
+fn op_ruled(a: &PyTensorSpline, b: &PyTensorSpline) -> PyResult<PyTensorSpline> {
+    wrap(shapes::ruled(&a.inner, &b.inner))
+}
+#[pyfunction]
+#[pyo3(signature = (items, degree, params=None))]
+fn op_loft(
+    items: Vec<PyRef<'_, PyTensorSpline>>,
+    degree: usize,
+    params: Option<Vec<f64>>,
+) -> PyResult<PyTensorSpline> {
+    let refs: Vec<&TensorSpline> = items.iter().map(|s| &s.inner).collect();
+    wrap(shapes::loft(&refs, degree, params.as_deref()))
+}
+#[pyfunction]
+fn op_sweep(
+    section: &PyTensorSpline,
+    path: &PyTensorSpline,
+    sections: usize,
+) -> PyResult<PyTensorSpline> {
+    wrap(shapes::sweep(&section.inner, &path.inner, sections))
 }
 
 /// The rotation matrix by `angle` (about `axis` in 3-D), row-major.
@@ -290,6 +457,20 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(basis_function, m)?)?;
     m.add_function(wrap_pyfunction!(default_knots, m)?)?;
     m.add_function(wrap_pyfunction!(rotation_matrix, m)?)?;
+    for f in [
+        wrap_pyfunction!(shape_box, m)?,
+        wrap_pyfunction!(shape_cylinder, m)?,
+        wrap_pyfunction!(shape_torus, m)?,
+        wrap_pyfunction!(shape_sphere, m)?,
+        wrap_pyfunction!(shape_helix, m)?,
+        wrap_pyfunction!(op_extrude, m)?,
+        wrap_pyfunction!(op_revolve, m)?,
+        wrap_pyfunction!(op_ruled, m)?,
+        wrap_pyfunction!(op_loft, m)?,
+        wrap_pyfunction!(op_sweep, m)?,
+    ] {
+        m.add_function(f)?;
+    }
     m.add_function(wrap_pyfunction!(split_affine, m)?)?;
     m.add_function(wrap_pyfunction!(validate_knots, m)?)?;
     m.add("MAX_DERIV", bsolid_core::tensor::MAX_DERIV)?;
