@@ -92,3 +92,37 @@ def test_unrepresentable_input_is_an_error_not_nan():
         c.derivative([0.0])
     with pytest.raises(ValueError, match=r"evaluate_grid overflows float64 at u\[0\]"):
         c.evaluate_grid([0.0], deriv=1)
+
+
+@given(st.sampled_from(CLASSES), st.integers(1, 5), st.integers(0, 3), st.booleans(), st.data())
+def test_operations_on_arbitrary_arguments_never_panic(cls, n, degree, closed_, data):
+    """Refinement, extraction and analysis with arbitrary directions, values and
+    counts: a result or a clean ValueError/TypeError, and never NaN."""
+    nd = cls._NDIR
+    degree = min(degree, n - 1)
+    if closed_ and degree == 0:
+        closed_ = False
+    cp = np.random.default_rng(n).normal(size=(n,) * nd + (3,))
+    s = cls(cp, degree=degree, weights=np.full((n,) * nd, 2.0), closed=closed_)
+    direction = data.draw(st.sampled_from([0, 1, 2, -1, 5, "u", "v", "w", "x", None, 1.5]))
+    value = data.draw(floats)
+    times = data.draw(st.integers(-2, 5))
+    calls = [
+        lambda: s.insert_knot(direction, value, times),
+        lambda: s.refine(direction, [value, value]),
+        lambda: s.elevate_degree(direction, times),
+        lambda: s.split(direction, value),
+        lambda: s.reverse(direction),
+        lambda: s.iso(direction, value),
+        lambda: s.clamped(),
+        lambda: s.translate([value] * 3),
+        lambda: s.rotate(value),
+    ]
+    if nd == 3:
+        calls += [lambda: s.volume(), lambda: s.invert([[value, 0.0, 0.0]]), lambda: s.validity_report()]
+    for call in calls:
+        out, _ = _expect_ok_or_clean_error(call)
+        if isinstance(out, (bsolid.BSplineCurve, bsolid.BSplineSurface, bsolid.BSplineSolid)):
+            assert np.isfinite(out.control_points).all()
+            dom = [out.domain] if out._NDIR == 1 else out.domain
+            assert np.isfinite(out.evaluate(np.array([[lo for lo, _ in dom]]) if out._NDIR > 1 else [dom[0][0]])).all()

@@ -13,6 +13,10 @@ use crate::knots::{validate, validate_periodic};
 use crate::refine::FatCurve;
 use crate::tensor::{dir_prefix, Direction, TensorSpline, DIRECTION_NAMES, PARAM_NAMES};
 
+/// An operation on an unrolled closed direction: the curve, its unrolled
+/// knots, the number of periods and the points per period.
+type ClosedOp<'a> = dyn Fn(&FatCurve, &[f64], usize, usize) -> FatCurve + 'a;
+
 /// Net extents along the three (padded) axes.
 fn net_shape(s: &TensorSpline) -> [usize; 3] {
     [s.dirs[0].n_net(), s.dirs[1].n_net(), s.dirs[2].n_net()]
@@ -61,7 +65,7 @@ fn periodic_from_domain(d: &[f64], p: usize) -> Vec<f64> {
 impl TensorSpline {
     /// A new spline from a homogeneous wrapped net and its directions, the
     /// user-facing points and weights derived from it (inverse of `build_net`).
-    pub(crate) fn from_net(
+    pub(crate) fn rebuilt(
         &self,
         dirs: [Direction; 3],
         shape: [usize; 3],
@@ -139,7 +143,7 @@ impl TensorSpline {
         }
         let mut dirs = self.dirs.clone();
         dirs[axis] = dir;
-        self.from_net(dirs, shape, &net)
+        self.rebuilt(dirs, shape, &net)
     }
 
     /// Applies `op` along `axis`. For a closed direction the op runs on an
@@ -150,7 +154,7 @@ impl TensorSpline {
         &self,
         axis: usize,
         open_op: &dyn Fn(&FatCurve) -> FatCurve,
-        closed_op: &dyn Fn(&FatCurve, &[f64], usize, usize) -> FatCurve,
+        closed_op: &ClosedOp<'_>,
         new_domain: Option<Vec<f64>>,
     ) -> Result<TensorSpline> {
         let dir = &self.dirs[axis];
@@ -597,7 +601,7 @@ impl TensorSpline {
         }
         let mut dirs = self.dirs.clone();
         dirs.swap(a, b);
-        self.from_net(dirs, new_shape, &net)
+        self.rebuilt(dirs, new_shape, &net)
     }
 
     /// Applies `x -> A x + b` to the control points (`a` row-major `dim x dim`);
@@ -702,7 +706,7 @@ impl TensorSpline {
             ndir: self.ndir - 1,
             ..self.clone()
         };
-        lower.from_net(
+        lower.rebuilt(
             [dirs[0].clone(), dirs[1].clone(), dirs[2].clone()],
             new_shape,
             &net,

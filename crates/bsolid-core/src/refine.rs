@@ -141,7 +141,8 @@ impl FatCurve {
     }
 
     /// Degree elevation by `t` of a clamped curve: Piegl & Tiller A5.9
-    /// (DegreeElevateCurve).
+    /// (DegreeElevateCurve), transcribed with its own loop counters.
+    #[allow(clippy::explicit_counter_loop)]
     pub fn elevate(&self, t: usize) -> FatCurve {
         if t == 0 {
             return self.clone();

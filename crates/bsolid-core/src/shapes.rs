@@ -732,10 +732,13 @@ fn surface(
     })
 }
 
+/// A point of a path with its unit tangent and normal.
+type Frame = ([f64; 3], [f64; 3], [f64; 3]);
+
 /// Rotation-minimising frames along `path` at parameters `ts` (the double
 /// reflection method of Wang, Juttler, Zheng and Liu, 2008): for each
 /// parameter the point, the tangent T and the normal N (B = T x N).
-fn frames(path: &TensorSpline, ts: &[f64]) -> Result<Vec<([f64; 3], [f64; 3], [f64; 3])>> {
+fn frames(path: &TensorSpline, ts: &[f64]) -> Result<Vec<Frame>> {
     let pts = path.evaluate(ts)?;
     let ders = path.derivative(ts, &[1])?;
     let dim = path.dim();
