@@ -24,6 +24,8 @@ $(VENV)/.built: $(VENV)/.venv-ok $(RUST_SRC) pyproject.toml
 
 demo: $(VENV)/.built
 	$(PY) -m bsolid.paper
+	$(VENV)/bin/bsolid paper --out out/paper
+	@echo "open out/paper/index.html for the gallery"
 
 test: test-rust test-python
 

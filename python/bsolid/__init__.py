@@ -7,7 +7,8 @@ array([1., 1., 1.])
 """
 
 from . import knots, shapes
+from .mesh import HexMesh, QuadMesh, make_mesh, make_polyhedrons
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface, basis
 
-__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "knots", "shapes"]
+__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "knots", "shapes", "HexMesh", "QuadMesh", "make_mesh", "make_polyhedrons"]
 __version__ = "0.1.0"

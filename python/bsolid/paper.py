@@ -35,6 +35,9 @@ __all__ = [
     "nurbs_example",
     "sample",
     "explicit_sum",
+    "hollow_cylinder_step",
+    "figures",
+    "FIGURES",
     "main",
 ]
 
@@ -164,6 +167,156 @@ def _examples():
         ("In[34]  first example, B-spline solid", first_example(), (10, 10, 10)),
         ("In[38]  NURBS solid, w1 = {1,1,0.25,1,1}", nurbs_example(), NURBS_PLOT_POINTS),
     ]
+
+
+#: Figures 1-9 of the paper: (file name, caption, code). The code is what runs:
+#: each snippet builds ``scene`` (a :class:`bsolid.plot.Scene`) or ``fig`` (a
+#: matplotlib Figure) from the paper's own data, options and view points.
+FIGURES = [
+    ("fig1a", "Fig. 1 (left). In[1]: BSplineBasis[{2, U}, 2, u], U = {0,0,0,1,2,3,3,3}.",
+     "fig = plot.plot_basis(2, paper.BASIS_KNOTS, 2)"),
+    ("fig1b", "Fig. 1 (right). In[3]: the tensor product BSplineBasis[{2,U},2,u] BSplineBasis[{2,V},2,v].",
+     "scene = plot.plot_tensor_basis(2, paper.BASIS_KNOTS, 2)"),
+    ("fig2a", "Fig. 2 (left). In[5]: a B-spline curve in R^2 with its control polygon (green) and points (red).",
+     "scene = plot.Scene(boxed=False).add(paper.curve_2d())"),
+    ("fig2b", "Fig. 2 (right). In[7]: a B-spline curve in R^3 with its control polygon and points.",
+     "scene = plot.Scene().add(paper.curve_3d())"),
+    ("fig3", "Fig. 3. In[9]: a B-spline surface over a 5 x 5 net of random heights (seed 0), control points red, net grey.",
+     "scene = plot.Scene().add(paper.random_surface(seed=0))"),
+    ("fig4a", "Fig. 4 (left). In[13]-In[22]: the flat ring, MakeMesh of the 35 x 5 samples, edges and faces RGBColor[0.368,0.507,0.710], opacity 0.3.",
+     "mesh = bsolid.make_mesh(paper.sample(paper.ring_surface(), paper.RING_SURFACE_PLOT_POINTS))\n"
+     "scene = plot.Scene(boxed=False).add(mesh, color=plot.MMA_BLUE, opacity=0.3, edgecolor=plot.MMA_BLUE)"),
+    ("fig4b", "Fig. 4 (right). In[23]-In[33]: the spatial ring solid, MakePolyhedrons of the 5 x 35 x 5 samples, Boxed -> False.",
+     "cells = bsolid.make_polyhedrons(paper.sample(paper.ring_solid(), paper.RING_SOLID_PLOT_POINTS))\n"
+     "scene = plot.Scene(boxed=False).add(cells, cells=True, edgecolor=plot.MMA_BLUE)"),
+    ("fig5a", "Fig. 5 (left). In[35]: the B-spline solid of In[34] (degree 2) with Meshing[pts], Yellow, Opacity[0.2], ViewPoint {3, -1.6, 0.8}.",
+     "solid = paper.first_example()\n"
+     "scene = plot.Scene(view_point=paper.VIEW_POINT).add(plot.Lattice(solid)).add(solid, color='yellow', opacity=0.2)"),
+    ("fig5b", "Fig. 5 (right). In[37]: the same solid, Yellow, Boxed -> False.",
+     "scene = plot.Scene(view_point=paper.VIEW_POINT, boxed=False).add(paper.first_example(), color='yellow')"),
+    ("fig6a", "Fig. 6 (left). In[41]: the NURBS solid, SplineWeights w1 = {1,1,0.25,1,1} in each direction, PlotPoints {30,10,10}, with its lattice.",
+     "solid = paper.nurbs_example()\n"
+     "scene = plot.Scene(view_point=paper.VIEW_POINT).add(plot.Lattice(solid)).add(solid, color='yellow', opacity=0.2, plot_points=paper.NURBS_PLOT_POINTS)"),
+    ("fig6b", "Fig. 6 (right). In[42]: the NURBS solid alone, Boxed -> False.",
+     "scene = plot.Scene(view_point=paper.VIEW_POINT, boxed=False).add(paper.nurbs_example(), color='yellow', plot_points=paper.NURBS_PLOT_POINTS)"),
+    ("fig7a", "Fig. 7 (1/4). Modeling a hollow cylinder: the ring net of In[23] with its knots {0,0,0,1,...,7,7,7} and unit weights.",
+     "scene = plot.Scene(boxed=False).add(paper.hollow_cylinder_step(1), color=(0.55, 0.75, 0.95))"),
+    ("fig7b", "Fig. 7 (2/4). Double knots {0,0,0,1,1,2,2,3,3,4,4,4} around the ring, unit weights: each quarter is a parabolic arc.",
+     "scene = plot.Scene(boxed=False).add(paper.hollow_cylinder_step(2), color=(0.55, 0.75, 0.95))"),
+    ("fig7c", "Fig. 7 (3/4). The paper's knots with the circle weights {1, sqrt(2)/2, 1, ...}.",
+     "scene = plot.Scene(boxed=False).add(paper.hollow_cylinder_step(3), color=(0.55, 0.75, 0.95))"),
+    ("fig7d", "Fig. 7 (4/4). Double knots and circle weights: the exact hollow cylinder (radii 1 and 2, height 2), with its lattice.",
+     "solid = paper.hollow_cylinder_step(4)\n"
+     "scene = plot.Scene(boxed=False).add(plot.Lattice(solid)).add(solid, color=(0.55, 0.75, 0.95), opacity=0.55)"),
+    ("fig8a", "Fig. 8 (left). Modeling a solid torus with a NURBS solid (major radius 2, tube radius 1), with its control lattice.",
+     "solid = bsolid.shapes.torus()\n"
+     "scene = plot.Scene().add(plot.Lattice(solid).styled(linewidth=1.2, pointsize=14)).add(solid, opacity=0.35)"),
+    ("fig8b", "Fig. 8 (right). The solid torus cut open: the part w in [0, 3/4], showing the solid interior.",
+     "solid = bsolid.shapes.torus().restrict([None, None, (0.0, 0.75)])\n"
+     "scene = plot.Scene(boxed=False).add(solid)"),
+    ("fig9a", "Fig. 9 (left). Modeling a solid helix (coil radius 2, tube radius 0.5, pitch 2, two turns), within 1e-4 of the true helix.",
+     "solid, deviation = bsolid.shapes.helix(tolerance=1e-4)\n"
+     "scene = plot.Scene().add(solid, color=(0.55, 0.75, 0.95))"),
+    ("fig9b", "Fig. 9 (right). The solid helix as hexahedral cells, the paper's MakePolyhedrons look.",
+     "solid, deviation = bsolid.shapes.helix(tolerance=1e-3)\n"
+     "scene = plot.Scene(boxed=False).add(solid, cells=True, plot_points=(3, 13, 121), edgecolor=plot.MMA_BLUE)"),
+]
+
+
+def hollow_cylinder_step(step: int) -> BSplineSolid:
+    """The paper's Fig. 7, adjusting In[23]'s ring solid into a hollow cylinder:
+    1 the ring as given; 2 double knots around the ring; 3 the circle weights
+    with the ring's knots; 4 both, the exact hollow cylinder."""
+    s = ring_solid()
+    double = [0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4]
+    circle = np.array([1, np.sqrt(0.5)] * 4 + [1])
+    knots = list(RING_SOLID_KNOTS)
+    w = None
+    if step in (2, 4):
+        knots[1] = double
+    if step in (3, 4):
+        w = np.broadcast_to(circle[None, :, None], s.shape).copy()
+    if step not in (1, 2, 3, 4):
+        raise ValueError(f"step must be 1, 2, 3 or 4, got {step}")
+    return BSplineSolid(s.control_points, degree=2, knots=knots, weights=w)
+
+
+def figures(out_dir, fmt="png", progress=None):
+    """Write Figures 1-9 of the paper to ``out_dir`` (as ``fmt``: png, svg or
+    pdf) and an ``index.html`` gallery with each caption and the code that
+    made it. Returns the list of files written."""
+    import html
+    import os
+
+    from . import plot, shapes  # noqa: F401  (names used by the figure code)
+    import bsolid
+
+    os.makedirs(out_dir, exist_ok=True)
+    written = []
+    entries = []
+    for k, (name, caption, code) in enumerate(FIGURES):
+        if progress:
+            progress(k, len(FIGURES), name)
+        ns = {"bsolid": bsolid, "np": np, "plot": plot, "paper": sys.modules[__name__]}
+        exec(code, ns)  # the gallery shows exactly this code
+        path = os.path.join(out_dir, f"{name}.{fmt}")
+        if "scene" in ns:
+            ns["scene"].save(path)
+        else:
+            _save_figure(ns["fig"], path)
+        written.append(path)
+        entries.append((name, caption, code))
+    if progress:
+        progress(len(FIGURES), len(FIGURES), "index.html")
+    rows = "\n".join(
+        f'<figure><img src="{n}.{fmt}" alt="{html.escape(c)}"><figcaption>{html.escape(c)}'
+        f"<pre><code>{html.escape(code)}</code></pre></figcaption></figure>"
+        for n, c, code in entries
+    )
+    page = f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>bsolid: the figures of the paper</title>
+<style>body{{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}}
+.grid{{display:grid;grid-template-columns:repeat(auto-fill,minmax(340px,1fr));gap:1.5em}}
+figure{{margin:0}} img{{width:100%;border:1px solid #ddd}} pre{{background:#f6f6f6;padding:.5em;overflow-x:auto;font-size:12px}}
+figcaption{{font-size:14px}}</style></head><body>
+<h1>"Bspline solids manipulation with Mathematica", Figures 1-9, made with bsolid</h1>
+<p>Each picture is made by the code under it (with <code>import bsolid, numpy as np; from bsolid import plot, paper</code>).</p>
+<div class="grid">
+{rows}
+</div></body></html>
+"""
+    index = os.path.join(out_dir, "index.html")
+    _atomic_write(index, page.encode())
+    written.append(index)
+    return written
+
+
+def _atomic_write(path, data: bytes):
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)))
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _save_figure(fig, path):
+    import io
+    import os
+
+    ext = os.path.splitext(path)[1][1:]
+    buf = io.BytesIO()
+    meta = {"Software": None} if ext == "png" else ({"Date": None} if ext == "svg" else {"CreationDate": None})
+    fig.savefig(buf, format=ext, metadata=meta)
+    _atomic_write(path, buf.getvalue())
 
 
 def main(argv=None) -> int:

@@ -255,6 +255,13 @@ class _TensorProduct:
             arrs.append(a)
         return self._s.evaluate_grid(arrs, None if deriv is None else self._deriv(deriv))
 
+    # ----- sampling and meshing -------------------------------------------
+    def _counts(self, plot_points):
+        nd = self._NDIR
+        if plot_points is None:
+            return [None] * nd
+        return per_direction(plot_points, nd, "plot_points", scalar=lambda v, n: None if v is None else as_int(v, n))
+
     # ----- refinement (geometry unchanged) --------------------------------
     def _direction(self, direction):
         nd = self._NDIR
@@ -453,6 +460,23 @@ class BSplineCurve(_TensorProduct):
     _NDIR = 1
     __slots__ = ()
 
+    def sample(self, plot_points=None):
+        """Points along the curve, (N, dim): ``plot_points`` equally spaced
+        parameters, or by default every knot plus a few samples per span."""
+        from . import _core
+
+        counts = self._counts(plot_points)
+        if counts[0] is not None and counts[0] < 2:
+            raise ValueError(f"plot_points must be at least 2, got {counts[0]}")
+        lo, hi = self.domain
+        if counts[0] is not None:
+            t = np.linspace(lo, hi, counts[0])
+        else:
+            k = np.unique(self.knots[self.degree:len(self.knots) - self.degree])
+            per = 1 if self.degree <= 1 else int(np.clip(np.ceil(48 / max(1, len(k) - 1)), 2, 16))
+            t = np.concatenate([np.linspace(a, b, per, endpoint=False) for a, b in zip(k[:-1], k[1:])] + [[hi]])
+        return self.evaluate(t)
+
     def evaluate_grid(self, u, *, deriv=None):  # noqa: D102 - same as the base, one direction
         return super().evaluate_grid(u, deriv=deriv)
 
@@ -462,6 +486,20 @@ class BSplineCurve(_TensorProduct):
         return super().derivative(params, deriv)
 
     derivative.__doc__ = _TensorProduct.derivative.__doc__
+
+
+def _mesh(spline, plot_points, per_span=None):
+    from .mesh import _from_dict
+
+    ps = None if per_span is None else as_int(per_span, "per_span")
+    if ps is not None and ps < 1:
+        raise ValueError(f"per_span must be at least 1, got {ps}")
+    d = spline._s.mesh(spline._counts(plot_points), ps)
+    data = {"uvw" if spline._NDIR == 3 else "uv": d["params"]}
+    if "det" in d:
+        data["det_J"] = d["det"]
+    m = _from_dict(d, data)
+    return m
 
 
 class BSplineSurface(_TensorProduct):
@@ -488,6 +526,15 @@ class BSplineSurface(_TensorProduct):
 
     _NDIR = 2
     __slots__ = ()
+
+    def mesh(self, plot_points=None, per_span=None):
+        """The surface sampled as a :class:`~bsolid.mesh.QuadMesh`.
+
+        ``plot_points``: one count or one per direction, equally spaced over the
+        domain as the paper's PlotPoints; by default every knot plus a few samples
+        (``per_span``, default ``ceil(24 / spans)`` in [2, 8]) in every span of a
+        curved direction, so mesh lines follow the knots."""
+        return _mesh(self, plot_points, per_span)
 
 
 class BSplineSolid(_TensorProduct):
@@ -528,6 +575,17 @@ class BSplineSolid(_TensorProduct):
 
     _NDIR = 3
     __slots__ = ()
+
+    def mesh(self, plot_points=None, per_span=None):
+        """The solid sampled as a :class:`~bsolid.mesh.HexMesh`, with point data
+        ``"uvw"`` (parameters) and ``"det_J"``.
+
+        ``plot_points``: one count or one per direction (the paper's PlotPoints,
+        equally spaced); by default every knot plus a few samples (``per_span``)
+        in every span of a curved direction. Closed directions merge their seam
+        and collapsed faces are welded, so the boundary of a closed solid is
+        watertight."""
+        return _mesh(self, plot_points, per_span)
 
     # ----- analysis -----------------------------------------------------------
     def volume(self) -> float:

@@ -105,6 +105,15 @@ impl TensorSpline {
         Ok(j.chunks_exact(9).map(det3).collect())
     }
 
+    /// `det J` on the tensor grid of three parameter arrays (separable).
+    ///
+    /// # Errors
+    /// Not a solid in 3-D, or parameters outside the domain.
+    pub fn jacobian_determinant_grid(&self, g: [&[f64]; 3]) -> Result<Vec<f64>> {
+        self.require_solid("jacobian_determinant")?;
+        self.det_grid(g)
+    }
+
     /// `det J` on the tensor grid of the three parameter arrays, separably.
     fn det_grid(&self, g: [&[f64]; 3]) -> Result<Vec<f64>> {
         let du = self.evaluate_grid(&g, Some(&[1, 0, 0]))?;

@@ -9,6 +9,7 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 fn value_error(e: Error) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -302,6 +303,30 @@ impl PyTensorSpline {
             to_array(py, dist, vec![n])?,
         ))
     }
+    #[pyo3(signature = (counts, per_span=None))]
+    fn mesh<'py>(
+        &self,
+        py: Python<'py>,
+        counts: Vec<Option<usize>>,
+        per_span: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let m = py
+            .detach(|| self.inner.mesh(&counts, per_span))
+            .map_err(value_error)?;
+        let d = mesh_dict(py, &m.mesh, self.inner.dim(), self.inner.ndir())?;
+        let n = m.params.len() / self.inner.ndir();
+        d.set_item(
+            "params",
+            to_array(py, m.params, vec![n, self.inner.ndir()])?,
+        )?;
+        if !m.det.is_empty() {
+            d.set_item("det", to_array(py, m.det, vec![n])?)?;
+        }
+        let shape: Vec<usize> = m.samples.iter().map(Vec::len).collect();
+        d.set_item("node_to_point", indices(py, &m.mesh.node_to_point, shape)?)?;
+        d.set_item("samples", m.samples)?;
+        Ok(d)
+    }
     fn boundary(&self) -> PyResult<Vec<Self>> {
         Ok(self
             .inner
@@ -315,6 +340,73 @@ impl PyTensorSpline {
 
 fn wrap(r: bsolid_core::Result<TensorSpline>) -> PyResult<PyTensorSpline> {
     r.map(|inner| PyTensorSpline { inner }).map_err(value_error)
+}
+
+fn indices<'py>(
+    py: Python<'py>,
+    v: &[usize],
+    shape: Vec<usize>,
+) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
+    let data: Vec<i64> = v.iter().map(|&x| x as i64).collect();
+    data.into_pyarray(py).reshape(shape)
+}
+
+fn mesh_dict<'py>(
+    py: Python<'py>,
+    m: &bsolid_core::mesh::GridMesh,
+    dim: usize,
+    nd: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = m.points.len() / dim;
+    d.set_item("points", to_array(py, m.points.clone(), vec![n, dim])?)?;
+    let per = if nd == 3 { 8 } else { 4 };
+    d.set_item(
+        "cells",
+        indices(py, &m.cells, vec![m.cells.len() / per, per])?,
+    )?;
+    d.set_item(
+        "boundary_quads",
+        indices(py, &m.boundary_quads, vec![m.boundary_quads.len() / 4, 4])?,
+    )?;
+    d.set_item(
+        "boundary_tris",
+        indices(py, &m.boundary_tris, vec![m.boundary_tris.len() / 3, 3])?,
+    )?;
+    Ok(d)
+}
+
+/// The mesh of a grid of points (`MakeMesh` / `MakePolyhedrons`).
+#[pyfunction]
+fn mesh_from_grid<'py>(
+    py: Python<'py>,
+    grid: PyReadonlyArrayDyn<'py, f64>,
+    closed: Vec<bool>,
+    tol: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let shape = grid.shape().to_vec();
+    if shape.len() < 3 || shape.len() > 4 {
+        return Err(PyValueError::new_err(format!(
+            "grid must have shape (m, n, dim) or (l, m, n, dim), got {} axes",
+            shape.len()
+        )));
+    }
+    let nd = shape.len() - 1;
+    let dim = shape[nd];
+    if closed.len() != nd {
+        return Err(PyValueError::new_err(format!(
+            "closed must have one entry per grid axis ({nd}), got {}",
+            closed.len()
+        )));
+    }
+    let g = slice(&grid, "grid")?;
+    let m = py.detach(|| bsolid_core::mesh::grid_mesh(g, &shape[..nd], dim, &closed, tol));
+    let d = mesh_dict(py, &m, dim, nd)?;
+    d.set_item(
+        "node_to_point",
+        indices(py, &m.node_to_point, shape[..nd].to_vec())?,
+    )?;
+    Ok(d)
 }
 
 /// Exact shapes and spline-building operations (`bsolid_core::shapes`).
@@ -468,6 +560,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(op_ruled, m)?,
         wrap_pyfunction!(op_loft, m)?,
         wrap_pyfunction!(op_sweep, m)?,
+        wrap_pyfunction!(mesh_from_grid, m)?,
     ] {
         m.add_function(f)?;
     }

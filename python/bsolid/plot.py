@@ -1,0 +1,516 @@
+"""Static pictures with matplotlib (headless, pip only): scenes of splines,
+meshes, control lattices, points and lines, seen from a Mathematica-style
+``view_point``, saved as PNG, SVG or PDF.
+
+All faces of a scene go into one depth-sorted collection, so transparent
+faces are drawn back to front across items; lines lying on faces are sorted
+with them (nudged a hair toward the viewer), so an opaque solid hides its own
+back lines.
+
+>>> import bsolid
+>>> from bsolid import plot, paper
+>>> scene = plot.Scene(view_point=paper.VIEW_POINT)
+>>> scene.add(plot.Lattice(paper.first_example())).add(paper.first_example(), color="yellow", opacity=0.2)
+Scene(2 items, view_point=(3.0, -1.6, 0.8))
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+
+from .mesh import HexMesh, QuadMesh, HEX_FACES
+from .splines import BSplineCurve, BSplineSolid, BSplineSurface
+
+__all__ = ["Style", "Lattice", "Points", "Lines", "Scene", "plot_basis", "plot_tensor_basis"]
+
+#: Mathematica's default plot blue, RGBColor[0.36841, 0.50677, 0.70979].
+MMA_BLUE = (0.36841, 0.50677, 0.70979)
+#: The default colour of solids and surfaces (a warm gold).
+GOLD = (1.0, 0.82, 0.36)
+
+
+@dataclass(frozen=True)
+class Style:
+    """How an item is drawn: face ``color`` and ``opacity``, ``edgecolor`` and
+    ``linewidth`` of its lines, ``pointsize`` of its points (None: the item's default)."""
+
+    color: object = None
+    opacity: float = 1.0
+    edgecolor: object = None
+    linewidth: float | None = None
+    pointsize: float | None = None
+
+    def replace(self, **kw) -> "Style":
+        unknown = set(kw) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise TypeError(f"unknown style option(s) {sorted(unknown)}; use color, opacity, edgecolor, linewidth, pointsize")
+        return dataclasses.replace(self, **kw)
+
+
+class Lattice:
+    """The control lattice, the paper's ``Meshing``: grey points and thick lines
+    along each index direction, red along w, green along v, blue along u.
+
+    ``Lattice(spline_or_points, point_color=..., colors=(u, v, w), linewidth=..., pointsize=...)``
+    accepts a spline (its control points) or a grid of points of shape
+    (n1, [n2, [n3,]] dim). ``styled(**kw)`` returns a restyled copy."""
+
+    def __init__(self, source, point_color="0.5", colors=("blue", "green", "red"), linewidth=2.0, pointsize=30.0):
+        pts = source.control_points if hasattr(source, "control_points") else np.asarray(source, dtype=float)
+        self.points = np.asarray(pts, dtype=float)
+        self.point_color = point_color
+        self.colors = tuple(colors)
+        self.linewidth = linewidth
+        self.pointsize = pointsize
+
+    def styled(self, **kw) -> "Lattice":
+        new = Lattice(self.points, self.point_color, self.colors, self.linewidth, self.pointsize)
+        for k, v in kw.items():
+            if not hasattr(new, k):
+                raise TypeError(f"unknown lattice option {k!r}; use point_color, colors, linewidth, pointsize")
+            setattr(new, k, v)
+        return new
+
+    def polylines(self):
+        """``(color, polyline)`` pairs: every row of the net along each index direction."""
+        p = self.points
+        nd = p.ndim - 1
+        out = []
+        for axis in range(nd):
+            moved = np.moveaxis(p, axis, -2).reshape(-1, p.shape[axis], p.shape[-1])
+            out += [(self.colors[axis] if nd == 3 else self.colors[axis + 3 - nd], line) for line in moved]
+        return out
+
+
+class Points:
+    """Points to draw: ``Points(xyz, color="red", size=20)``."""
+
+    def __init__(self, points, color="red", size=20.0):
+        self.points = np.asarray(points, dtype=float).reshape(-1, np.shape(points)[-1])
+        self.color = color
+        self.size = size
+
+
+class Lines:
+    """Polylines to draw: ``Lines([line, ...], color="0.3", width=1)``; one array or a list."""
+
+    def __init__(self, lines, color="0.3", width=1.0):
+        arr = lines if isinstance(lines, (list, tuple)) else [lines]
+        self.lines = [np.asarray(a, dtype=float) for a in arr]
+        self.color = color
+        self.width = width
+
+
+def _rgba(color, alpha=1.0):
+    from matplotlib.colors import to_rgba
+
+    r, g, b, a = to_rgba(color)
+    return np.array([r, g, b, a * alpha])
+
+
+def _lift(p):
+    p = np.asarray(p, dtype=float)
+    if p.shape[-1] == 2:
+        return np.concatenate([p, np.zeros(p.shape[:-1] + (1,))], axis=-1)
+    return p
+
+
+class Scene:
+    """Several items, each with its style, drawn in one picture.
+
+    Parameters
+    ----------
+    view_point : (x, y, z)
+        Mathematica's ViewPoint: where the viewer stands, relative to the
+        centre of the bounding box in units of its longest side. Default
+        ``(1.3, -2.4, 2)`` as in Mathematica.
+    boxed : bool
+        Mathematica's Boxed: draw the bounding box edges.
+    axes : bool
+        Draw axes with ticks.
+    image_size : (width, height) in pixels.
+    lighting : bool
+        Shade faces by their normals (two lights); False draws flat colours.
+    """
+
+    def __init__(self, *items, view_point=(1.3, -2.4, 2.0), boxed=True, axes=False, image_size=(720, 560), lighting=True, title=None, dpi=100):
+        vp = np.asarray(view_point, dtype=float)
+        if vp.shape != (3,) or not np.isfinite(vp).all() or not np.any(vp):
+            raise ValueError(f"view_point must be 3 finite numbers, not all zero, got {view_point!r}")
+        w, h = image_size
+        if not (w >= 16 and h >= 16):
+            raise ValueError(f"image_size must be at least 16 x 16 pixels, got {image_size!r}")
+        self.view_point = tuple(float(x) for x in vp)
+        self.boxed = bool(boxed)
+        self.axes = bool(axes)
+        self.image_size = (int(w), int(h))
+        self.lighting = bool(lighting)
+        self.title = title
+        self.dpi = dpi
+        self.items = []
+        for it in items:
+            self.add(it)
+
+    def __repr__(self):
+        return f"Scene({len(self.items)} items, view_point={self.view_point})"
+
+    def add(self, item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style):
+        """Add an item with its style (``color``, ``opacity``, ``edgecolor``,
+        ``linewidth``, ``pointsize``). Options: ``cells=True`` draws every cell
+        of a solid or hex mesh (the paper's MakePolyhedrons look) instead of the
+        boundary; ``net`` / ``polygon`` draw a surface's control net / a curve's
+        control polygon (default on); ``plot_points`` as for ``mesh``;
+        ``knot_lines`` draws a solid's knot lines as edges. Returns the scene."""
+        st = Style().replace(**style)
+        self.items.append((item, st, dict(cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines)))
+        return self
+
+    # ----- collecting primitives ------------------------------------------
+    def _primitives(self):
+        """Face groups ``(F (K, nv, 3), rgba (4,), edge rgba or None)``, line
+        groups ``(segments (S, 2, 3), rgba, width)`` and point groups."""
+        faces, lines, points = [], [], []
+
+        def add_faces(P, polys, st, default_color, edge=None):
+            polys = np.asarray(polys)
+            if len(polys) == 0:
+                return
+            col = _rgba(st.color if st.color is not None else default_color, st.opacity)
+            ec = st.edgecolor if st.edgecolor is not None else edge
+            faces.append((_lift(P)[polys], col, None if ec is None else _rgba(ec, max(st.opacity, 0.35))))
+
+        def add_line(L, color, width):
+            L = _lift(L)
+            if len(L) >= 2:
+                lines.append((np.stack([L[:-1], L[1:]], axis=1), _rgba(color), width))
+
+        def add_points(P, color, size):
+            points.append((_lift(P), _rgba(color), size))
+
+        for item, st, opt in self.items:
+            if isinstance(item, BSplineSolid):
+                if opt["cells"]:
+                    self._hex_cells(item.mesh(opt["plot_points"]), st, add_faces, edge=MMA_BLUE)
+                else:
+                    # the six faces as surfaces: a folded solid (like the paper's first
+                    # example, symmetric in v and w) still shows all of them
+                    pp = opt["plot_points"]
+                    for k, face in enumerate(item.boundary()):
+                        d = k // 2
+                        if item.closed[d]:
+                            continue
+                        fpp = None if pp is None else [c for e, c in enumerate(np.broadcast_to(np.asarray(pp, dtype=object), (3,))) if e != d]
+                        fm = face.mesh(fpp, per_span=None if pp is not None else 12)
+                        add_faces(fm.points, fm.triangles(), st, GOLD)
+                    if opt["knot_lines"]:
+                        for c in _knot_lines(item):
+                            add_line(c, st.edgecolor or "0.25", st.linewidth or 0.6)
+            elif isinstance(item, HexMesh):
+                if opt["cells"]:
+                    self._hex_cells(item, st, add_faces, edge=MMA_BLUE)
+                else:
+                    add_faces(item.points, item.boundary(triangles=True), st, GOLD, edge=st.edgecolor)
+            elif isinstance(item, BSplineSurface):
+                m = item.mesh(opt["plot_points"], per_span=None if opt["plot_points"] is not None else 12)
+                add_faces(m.points, m.triangles(), st, GOLD if item.dim == 3 else MMA_BLUE)
+                for c in _knot_lines(item):
+                    add_line(c, st.edgecolor or "0.25", st.linewidth or 0.6)
+                if opt["net"] is None or opt["net"]:
+                    lat = Lattice(item).styled(colors=("0.45",) * 3, point_color="red", linewidth=1.0, pointsize=18)
+                    self._lattice(lat, add_line, add_points)
+            elif isinstance(item, QuadMesh):
+                if st.edgecolor is None:
+                    add_faces(item.points, item.triangles(), st, MMA_BLUE)
+                else:
+                    add_faces(item.points, item.cells, st, MMA_BLUE, edge=st.edgecolor)
+            elif isinstance(item, BSplineCurve):
+                add_line(item.sample(opt["plot_points"]), st.color or MMA_BLUE, st.linewidth or 2.0)
+                if opt["polygon"] is None or opt["polygon"]:
+                    add_line(item.control_points, "green", 1.0)
+                    add_points(item.control_points, "red", st.pointsize or 25)
+            elif isinstance(item, Lattice):
+                self._lattice(item, add_line, add_points)
+            elif isinstance(item, Points):
+                add_points(item.points, st.color or item.color, st.pointsize or item.size)
+            elif isinstance(item, Lines):
+                for L in item.lines:
+                    add_line(L, st.color or item.color, st.linewidth or item.width)
+            else:
+                raise TypeError(f"cannot draw a {type(item).__name__}; add splines, meshes, Lattice, Points or Lines")
+        return faces, lines, points
+
+    @staticmethod
+    def _hex_cells(m, st, add_faces, edge):
+        f = m.cells[:, HEX_FACES].reshape(-1, 4)
+        add_faces(m.points, f, st, "white", edge=st.edgecolor or edge)
+
+    @staticmethod
+    def _lattice(lat, add_line, add_points):
+        for color, L in lat.polylines():
+            add_line(L, color, lat.linewidth)
+        add_points(lat.points.reshape(-1, lat.points.shape[-1]), lat.point_color, lat.pointsize)
+
+    # ----- drawing --------------------------------------------------------
+    def _is_planar(self, faces, lines, points):
+        zs = [F[..., 2] for F, _, _ in faces] + [S[..., 2] for S, _, _ in lines] + [P[:, 2] for P, _, _ in points]
+        return all(np.all(z == 0) for z in zs)
+
+    def figure(self):
+        """Render to a new matplotlib Figure (not shown)."""
+        from matplotlib.figure import Figure
+
+        faces, lines, points = self._primitives()
+        fig = Figure(figsize=(self.image_size[0] / self.dpi, self.image_size[1] / self.dpi), dpi=self.dpi)
+        fig.patch.set_facecolor("white")
+        allp = [F.reshape(-1, 3) for F, _, _ in faces] + [S.reshape(-1, 3) for S, _, _ in lines] + [P for P, _, _ in points]
+        if not allp:
+            raise ValueError("the scene is empty: add at least one item")
+        allp = np.concatenate(allp)
+        lo, hi = allp.min(axis=0), allp.max(axis=0)
+        if self._is_planar(faces, lines, points):
+            self._draw_2d(fig, faces, lines, points, lo, hi)
+        else:
+            self._draw_3d(fig, faces, lines, points, lo, hi)
+        if self.title:
+            fig.suptitle(self.title)
+        return fig
+
+    def _draw_2d(self, fig, faces, lines, points, lo, hi):
+        from matplotlib.collections import LineCollection, PolyCollection
+
+        ax = fig.add_axes([0.04, 0.04, 0.92, 0.92])
+        for F, c, e in faces:
+            ax.add_collection(PolyCollection(list(F[..., :2]), facecolors=[c], edgecolors=[e if e is not None else "none"], linewidths=0.6))
+        for S, c, w in lines:
+            ax.add_collection(LineCollection(list(S[..., :2]), colors=[c], linewidths=w))
+        for P, c, sz in points:
+            ax.scatter(P[:, 0], P[:, 1], s=sz, color=[c], zorder=5)
+        pad = 0.05 * max(hi[0] - lo[0], hi[1] - lo[1], 1e-9)
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_aspect("equal")
+        if not self.axes:
+            ax.set_xticks([])
+            ax.set_yticks([])
+        if not self.boxed:
+            for sp in ax.spines.values():
+                sp.set_visible(False)
+
+    def _camera(self, lo, hi):
+        """Mathematica's camera: the box scaled so its longest side is 1, the
+        eye at ``view_point`` in those units from the box centre, looking at
+        the centre, z up (ViewVertical {0, 0, 1})."""
+        centre = (lo + hi) / 2
+        size = float(np.max(hi - lo)) or 1.0
+        eye = centre + np.asarray(self.view_point) * size
+        f = centre - eye
+        f /= np.linalg.norm(f)
+        up = np.array([0.0, 0.0, 1.0])
+        if abs(f @ up) > 0.999:
+            up = np.array([0.0, 1.0, 0.0])
+        r = np.cross(f, up)
+        r /= np.linalg.norm(r)
+        u = np.cross(r, f)
+        return eye, f, r, u
+
+    def _draw_3d(self, fig, faces, lines, points, lo, hi):
+        from matplotlib.collections import PolyCollection
+
+        eye, f, r, u = self._camera(lo, hi)
+        size = float(np.max(hi - lo)) or 1.0
+
+        def project(P):
+            d = P - eye
+            z = d @ f
+            z = np.where(z > 1e-9 * size, z, 1e-9 * size)
+            return np.stack([(d @ r) / z, (d @ u) / z], axis=-1), z
+
+        polys, depth, fc, ec, lw = [], [], [], [], []
+        for F, c, e in faces:
+            xy, z = project(F)
+            n = len(F)
+            shade = self._shade(F, -f) if self.lighting else np.ones(n)
+            cols = np.tile(c, (n, 1))
+            cols[:, :3] = np.clip(cols[:, :3] * shade[:, None], 0, 1)
+            polys += list(xy)
+            depth.append(z.mean(axis=1))
+            fc.append(cols)
+            if e is not None:
+                ec.append(np.tile(e, (n, 1)))
+                lw.append(np.full(n, 0.5))
+            elif c[3] >= 0.999:  # opaque: a hairline of the face colour hides seams
+                ec.append(cols)
+                lw.append(np.full(n, 0.3))
+            else:
+                ec.append(np.zeros((n, 4)))
+                lw.append(np.zeros(n))
+        segs = list(lines)
+        if self.boxed:
+            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            box = np.array([[corners[i], corners[j]] for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1])
+            segs.append((box, _rgba("0.6"), 0.8))
+        for g, (S, c, w) in enumerate(segs):
+            # lines lying on a face are drawn after it; the box is not nudged
+            nudge = 0.0 if (self.boxed and g == len(segs) - 1) else 0.02 * size
+            # long segments are split so that the depth sort is right along them
+            k = np.clip(np.ceil(np.linalg.norm(S[:, 1] - S[:, 0], axis=1) / (size / 40)), 1, 64).astype(int)
+            if k.max() > 1:
+                parts = []
+                for seg, kk in zip(S, k):
+                    t = np.linspace(0, 1, kk + 1)[:, None]
+                    pts = seg[0] + (seg[1] - seg[0]) * t
+                    parts.append(np.stack([pts[:-1], pts[1:]], axis=1))
+                S = np.concatenate(parts)
+            xy, z = project(S)
+            n = len(S)
+            polys += list(xy)
+            depth.append(z.mean(axis=1) - nudge)
+            fc.append(np.zeros((n, 4)))
+            ec.append(np.tile(c, (n, 1)))
+            lw.append(np.full(n, w))
+        ax = fig.add_axes([0, 0, 1, 1])
+        allxy = []
+        if polys:
+            order = np.argsort(-np.concatenate(depth), kind="stable")
+            fcs, ecs, lws = np.concatenate(fc)[order], np.concatenate(ec)[order], np.concatenate(lw)[order]
+            ordered = [polys[i] for i in order]
+            ax.add_collection(PolyCollection(ordered, facecolors=fcs, edgecolors=ecs, linewidths=lws, closed=True))
+            allxy.append(np.concatenate([p.reshape(-1, 2) for p in polys]))
+        for P, c, sz in points:
+            xy, _ = project(P)
+            ax.scatter(xy[:, 0], xy[:, 1], s=sz, color=[c], zorder=5, edgecolors="none")
+            allxy.append(xy)
+        allxy = np.concatenate(allxy)
+        xlo, ylo = allxy.min(axis=0)
+        xhi, yhi = allxy.max(axis=0)
+        # fit the picture to the image with a margin, equal scale: nothing clipped
+        w, h = self.image_size
+        cx, cy = (xlo + xhi) / 2, (ylo + yhi) / 2
+        half = 0.54 * max((xhi - xlo), (yhi - ylo) * w / h)
+        ax.set_xlim(cx - half, cx + half)
+        ax.set_ylim(cy - half * h / w, cy + half * h / w)
+        ax.set_axis_off()
+        if self.axes:
+            self._axes_triad(ax, project, lo, hi)
+
+    @staticmethod
+    def _axes_triad(ax, project, lo, hi):
+        """Axes with tick labels along three box edges."""
+        for axis, name in enumerate("xyz"):
+            a = lo.copy()
+            b = lo.copy()
+            b[axis] = hi[axis]
+            xy, _ = project(np.array([a, b]))
+            ax.plot(xy[:, 0], xy[:, 1], color="0.2", lw=0.8)
+            for t in np.linspace(lo[axis], hi[axis], 5):
+                q = lo.copy()
+                q[axis] = t
+                txy, _ = project(q[None])
+                ax.text(txy[0, 0], txy[0, 1], f"{t:.3g}", fontsize=7, color="0.25", ha="right", va="top")
+            end, _ = project(b[None])
+            ax.text(end[0, 0], end[0, 1], f" {name}", fontsize=9, color="0.1")
+
+    @staticmethod
+    def _shade(F, d_view):
+        """Brightness of faces (K, nv, 3): two-sided Lambert shading with a
+        headlight from the viewer and a key light from the upper left, over an
+        ambient term."""
+        key = d_view + np.array([-0.4, 0.3, 0.9])
+        key /= np.linalg.norm(key)
+        if F.shape[1] < 3:
+            return np.ones(len(F))
+        n = np.cross(F[:, 1] - F[:, 0], F[:, 2] - F[:, 0])
+        if F.shape[1] == 4:
+            n = n + np.cross(F[:, 2] - F[:, 0], F[:, 3] - F[:, 0])
+        nn = np.linalg.norm(n, axis=1)
+        ok = nn > 0
+        n[ok] /= nn[ok, None]
+        k = 0.5 + 0.3 * np.abs(n @ d_view) + 0.3 * np.abs(n @ key)
+        k[~ok] = 1.0
+        return np.minimum(k, 1.1)
+
+    def save(self, path, dpi=None):
+        """Render and write ``path`` (``.png``, ``.svg`` or ``.pdf``) atomically:
+        a temporary file in the same folder, then a rename."""
+        ext = os.path.splitext(str(path))[1].lower()
+        if ext not in (".png", ".svg", ".pdf"):
+            raise ValueError(f"path must end in .png, .svg or .pdf, got {str(path)!r}")
+        fig = self.figure()
+        folder = os.path.dirname(os.path.abspath(path))
+        fd, tmp = tempfile.mkstemp(suffix=ext, dir=folder)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                # fixed metadata: the same scene gives the same file
+                meta = {"Software": None} if ext == ".png" else ({"Date": None} if ext == ".svg" else {"CreationDate": None})
+                fig.savefig(fh, format=ext[1:], dpi=dpi or self.dpi, metadata=meta)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path
+
+
+def _knot_lines(s, samples=48):
+    """Iso-curves of a surface or a solid's boundary at its knots (the element edges)."""
+    out = []
+    if isinstance(s, BSplineSolid):
+        faces = s.boundary()
+        for d, f in enumerate(faces):
+            if s.closed[d // 2]:
+                continue
+            out += _knot_lines(f, samples)
+        return out
+    for d in range(2):
+        other = 1 - d
+        k = np.unique(s.knots[d][s.degree[d]:len(s.knots[d]) - s.degree[d]])
+        lo, hi = s.domain[other]
+        t = np.linspace(lo, hi, samples if s.degree[other] > 1 else 2)
+        for v in k:
+            args = [None, None]
+            args[d] = np.full(len(t), v)
+            args[other] = t
+            out.append(_lift(s(*args)))
+    return out
+
+
+def plot_basis(degree, knots, index, samples=301, deriv=0, color=MMA_BLUE, image_size=(640, 400), dpi=100):
+    """The 2-D plot of one basis function over the knot range (``Plot[BSplineBasis[...]]``): a Figure."""
+    from matplotlib.figure import Figure
+
+    from .splines import basis
+
+    k = np.asarray(knots, dtype=float)
+    t = np.linspace(k[0], k[-1], samples)
+    fig = Figure(figsize=(image_size[0] / dpi, image_size[1] / dpi), dpi=dpi)
+    ax = fig.add_subplot()
+    ax.plot(t, basis(degree, k, index, t, deriv=deriv), color=color, lw=2)
+    ax.set_xlim(k[0], k[-1])
+    ax.grid(alpha=0.25)
+    ax.set_xlabel("t")
+    ax.set_title(f"BSplineBasis[{{{degree}, {{{', '.join(f'{x:g}' for x in k)}}}}}, {index}, t]", fontsize=10)
+    return fig
+
+
+def plot_tensor_basis(degree, knots, index, samples=41, view_point=(1.3, -2.4, 2.0), image_size=(640, 520)):
+    """The tensor-product basis ``N_i(u) N_i(v)`` as a 3-D surface (``Plot3D``): a Scene."""
+    from .mesh import make_mesh
+    from .splines import basis
+
+    k = np.asarray(knots, dtype=float)
+    t = np.linspace(k[0], k[-1], samples)
+    n = basis(degree, k, index, t)
+    u, v = np.meshgrid(t, t, indexing="ij")
+    z = n[:, None] * n[None, :]
+    # Plot3D's BoxRatios {1, 1, 0.4}: the height drawn 0.4 of the width
+    top = float(z.max()) or 1.0
+    grid = np.stack([u, v, z * 0.4 * (k[-1] - k[0]) / top], axis=-1)
+    return Scene(view_point=view_point, image_size=image_size).add(make_mesh(grid), color=(0.96, 0.78, 0.45), edgecolor=(0.45, 0.35, 0.2, 0.5))
