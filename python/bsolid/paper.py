@@ -248,8 +248,10 @@ def figures(out_dir, fmt="png", progress=None):
     import html
     import os
 
-    from . import plot, shapes  # noqa: F401  (names used by the figure code)
     import bsolid
+
+    from . import plot
+    from ._files import atomic_write, save_figure
 
     os.makedirs(out_dir, exist_ok=True)
     written = []
@@ -263,7 +265,7 @@ def figures(out_dir, fmt="png", progress=None):
         if "scene" in ns:
             ns["scene"].save(path)
         else:
-            _save_figure(ns["fig"], path)
+            save_figure(ns["fig"], path)
         written.append(path)
         entries.append((name, caption, code))
     if progress:
@@ -286,37 +288,9 @@ figcaption{{font-size:14px}}</style></head><body>
 </div></body></html>
 """
     index = os.path.join(out_dir, "index.html")
-    _atomic_write(index, page.encode())
+    atomic_write(index, page.encode())
     written.append(index)
     return written
-
-
-def _atomic_write(path, data: bytes):
-    import os
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)))
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _save_figure(fig, path):
-    import io
-    import os
-
-    ext = os.path.splitext(path)[1][1:]
-    buf = io.BytesIO()
-    meta = {"Software": None} if ext == "png" else ({"Date": None} if ext == "svg" else {"CreationDate": None})
-    fig.savefig(buf, format=ext, metadata=meta)
-    _atomic_write(path, buf.getvalue())
 
 
 def main(argv=None) -> int:
@@ -344,3 +318,4 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+

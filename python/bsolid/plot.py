@@ -19,7 +19,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -436,26 +435,14 @@ class Scene:
         return np.minimum(k, 1.1)
 
     def save(self, path, dpi=None):
-        """Render and write ``path`` (``.png``, ``.svg`` or ``.pdf``) atomically:
-        a temporary file in the same folder, then a rename."""
+        """Render and write ``path`` (``.png``, ``.svg`` or ``.pdf``) atomically
+        and reproducibly: the same scene gives the same bytes. Returns ``path``."""
+        from ._files import save_figure
+
         ext = os.path.splitext(str(path))[1].lower()
         if ext not in (".png", ".svg", ".pdf"):
             raise ValueError(f"path must end in .png, .svg or .pdf, got {str(path)!r}")
-        fig = self.figure()
-        folder = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(suffix=ext, dir=folder)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                # fixed metadata: the same scene gives the same file
-                meta = {"Software": None} if ext == ".png" else ({"Date": None} if ext == ".svg" else {"CreationDate": None})
-                fig.savefig(fh, format=ext[1:], dpi=dpi or self.dpi, metadata=meta)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        save_figure(self.figure(), path, dpi=dpi or self.dpi)
         return path
 
 
@@ -514,3 +501,4 @@ def plot_tensor_basis(degree, knots, index, samples=41, view_point=(1.3, -2.4, 2
     top = float(z.max()) or 1.0
     grid = np.stack([u, v, z * 0.4 * (k[-1] - k[0]) / top], axis=-1)
     return Scene(view_point=view_point, image_size=image_size).add(make_mesh(grid), color=(0.96, 0.78, 0.45), edgecolor=(0.45, 0.35, 0.2, 0.5))
+

@@ -1,0 +1,140 @@
+"""Pictures: produced, not blank, the expected colours where the solid is,
+the same scene gives the same file, every format writes."""
+
+import io
+import os
+
+import numpy as np
+import pytest
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.image as mpimg  # noqa: E402
+
+import bsolid  # noqa: E402
+from bsolid import paper, plot, shapes  # noqa: E402
+
+
+def _png(scene, tmp_path, name="x.png"):
+    path = tmp_path / name
+    scene.save(path)
+    return mpimg.imread(path)[..., :3]
+
+
+def test_a_solid_is_drawn_in_its_colour(tmp_path):
+    img = _png(plot.Scene(view_point=(0, -0.6, 3), boxed=False).add(shapes.torus(), color="red", knot_lines=False), tmp_path)
+    assert img.shape == (560, 720, 3)
+    red = (img[..., 0] > 0.45) & (img[..., 1] < 0.2) & (img[..., 2] < 0.2)
+    white = img.min(axis=-1) > 0.98
+    assert 0.15 < red.mean() < 0.8, "the torus covers a good part of the image"
+    assert white.mean() > 0.15, "with background around it"
+    # the centre of the picture is the torus' hole: background
+    h, w = red.shape
+    assert white[h // 2 - 5:h // 2 + 5, w // 2 - 5:w // 2 + 5].mean() > 0.9
+    # nothing is clipped: the border rows and columns are background
+    assert white[0].all() and white[-1].all() and white[:, 0].all() and white[:, -1].all()
+
+
+def test_lattice_colours_follow_the_papers_meshing(tmp_path):
+    solid = paper.first_example()
+    img = _png(plot.Scene(view_point=paper.VIEW_POINT, boxed=False).add(plot.Lattice(solid)), tmp_path)
+    red = (img[..., 0] > 0.8) & (img[..., 1] < 0.3) & (img[..., 2] < 0.3)
+    green = (img[..., 1] > 0.35) & (img[..., 0] < 0.3) & (img[..., 2] < 0.3)
+    blue = (img[..., 2] > 0.8) & (img[..., 0] < 0.3) & (img[..., 1] < 0.3)
+    assert red.sum() > 200 and green.sum() > 200 and blue.sum() > 200
+
+
+def test_transparent_solid_shows_the_lattice_behind(tmp_path):
+    solid = paper.first_example()
+    scene = plot.Scene(view_point=paper.VIEW_POINT).add(plot.Lattice(solid)).add(solid, color="yellow", opacity=0.2)
+    img = _png(scene, tmp_path)
+    yellowish = (img[..., 0] > 0.7) & (img[..., 1] > 0.7) & (img[..., 2] < 0.6)
+    assert yellowish.sum() > 2000
+
+
+def test_same_scene_same_file(tmp_path):
+    scene = plot.Scene().add(shapes.cylinder()).add(plot.Points([[0, 0, 0]]))
+    for ext in ("png", "svg", "pdf"):
+        a, b = tmp_path / f"a.{ext}", tmp_path / f"b.{ext}"
+        scene.save(a)
+        scene.save(b)
+        assert a.read_bytes() == b.read_bytes(), ext
+        assert a.stat().st_size > 1000
+
+
+def test_planar_items_draw_in_2d(tmp_path):
+    img = _png(plot.Scene(boxed=False).add(paper.curve_2d()), tmp_path)
+    nonwhite = img.min(axis=-1) < 0.9
+    assert nonwhite.mean() > 0.005
+
+
+def test_basis_plots(tmp_path):
+    fig = plot.plot_basis(2, paper.BASIS_KNOTS, 2)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    assert buf.tell() > 5000
+    img = _png(plot.plot_tensor_basis(2, paper.BASIS_KNOTS, 2), tmp_path)
+    assert (img.min(axis=-1) < 0.9).mean() > 0.1
+
+
+def test_paper_figures_and_gallery(tmp_path):
+    files = paper.figures(tmp_path)
+    names = sorted(os.path.basename(f) for f in files)
+    assert "index.html" in names and len(names) == len(paper.FIGURES) + 1
+    for n in ["fig1a.png", "fig4b.png", "fig5a.png", "fig6a.png", "fig7d.png", "fig8a.png", "fig9a.png"]:
+        img = mpimg.imread(tmp_path / n)[..., :3]
+        assert img.std() > 0.05, f"{n} is not blank"
+    html = (tmp_path / "index.html").read_text()
+    for name, caption, code in paper.FIGURES:
+        assert f'src="{name}.png"' in html
+    assert "make_polyhedrons" in html and "Fig. 9" in html
+
+
+def test_hollow_cylinder_steps_end_exact():
+    s = paper.hollow_cylinder_step(4)
+    g = paper.sample(s, (5, 33, 3))
+    # the ring net's axis 0 is the height, axis 2 runs from the outer to the inner wall
+    np.testing.assert_allclose(np.hypot(g[..., 0, 0], g[..., 0, 1]), 2.0, atol=1e-14)
+    np.testing.assert_allclose(np.hypot(g[..., -1, 0], g[..., -1, 1]), 1.0, atol=1e-14)
+    ring = paper.sample(paper.hollow_cylinder_step(1), (5, 33, 3))
+    assert np.abs(np.hypot(ring[..., 0, 0], ring[..., 0, 1]) - 2.0).max() > 0.05  # the paper's start is not round
+
+
+@pytest.mark.parametrize(
+    "call, exc, match",
+    [
+        (lambda: plot.Scene(view_point=(0, 0, 0)), ValueError, r"view_point must be 3 finite numbers, not all zero"),
+        (lambda: plot.Scene().add(shapes.box(), colour="red"), TypeError, r"unknown style option"),
+        (lambda: plot.Scene().add("torus").figure(), TypeError, r"cannot draw a str"),
+        (lambda: plot.Scene().figure(), ValueError, r"the scene is empty"),
+        (lambda: plot.Scene().add(shapes.box()).save("x.gif"), ValueError, r"path must end in .png, .svg or .pdf"),
+    ],
+)
+def test_bad_input(call, exc, match):
+    with pytest.raises(exc, match=match):
+        call()
+
+
+def test_failed_save_leaves_the_old_file(tmp_path, monkeypatch):
+    path = tmp_path / "keep.png"
+    path.write_bytes(b"old")
+    scene = plot.Scene().add(shapes.box())
+
+    def boom(*a, **k):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(scene, "figure", boom)
+    with pytest.raises(RuntimeError):
+        scene.save(path)
+    assert path.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.png"]
+    plot.Scene().add(shapes.box()).save(path)
+    assert path.read_bytes()[:4] == b"\x89PNG"
+    assert (path.stat().st_mode & 0o777) == (0o666 & ~_umask())
+
+
+def _umask():
+    m = os.umask(0)
+    os.umask(m)
+    return m
