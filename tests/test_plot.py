@@ -138,3 +138,20 @@ def _umask():
     m = os.umask(0)
     os.umask(m)
     return m
+
+
+def _vtk_can_render():
+    try:
+        import pyvista  # noqa: F401
+    except ImportError:
+        return False
+    return bool(os.environ.get("DISPLAY"))
+
+
+@pytest.mark.skipif(not _vtk_can_render(), reason="needs pyvista (extra bsolid[vtk]) and an X display (Xvfb)")
+def test_pyvista_backend_draws_translucent_faces(tmp_path):
+    path = tmp_path / "pv.png"
+    plot.Scene(boxed=False).add(shapes.torus(), color="red", opacity=0.5).save(path, backend="pyvista")
+    img = mpimg.imread(path)[..., :3]
+    reddish = (img[..., 0] > 0.6) & (img[..., 1] < 0.6) & (img[..., 2] < 0.6)
+    assert reddish.mean() > 0.05, "translucent faces are visible (depth peeling works)"

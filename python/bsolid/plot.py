@@ -434,16 +434,68 @@ class Scene:
         k[~ok] = 1.0
         return np.minimum(k, 1.1)
 
-    def save(self, path, dpi=None):
+    def save(self, path, dpi=None, backend="matplotlib"):
         """Render and write ``path`` (``.png``, ``.svg`` or ``.pdf``) atomically
-        and reproducibly: the same scene gives the same bytes. Returns ``path``."""
+        and reproducibly: the same scene gives the same bytes. Returns ``path``.
+
+        ``backend="pyvista"`` renders PNG with VTK instead (extra ``bsolid[vtk]``;
+        headless it needs an X server such as Xvfb): smoother shading, with depth
+        peeling and multisampling off so that translucent faces do not vanish."""
         from ._files import save_figure
 
         ext = os.path.splitext(str(path))[1].lower()
         if ext not in (".png", ".svg", ".pdf"):
             raise ValueError(f"path must end in .png, .svg or .pdf, got {str(path)!r}")
-        save_figure(self.figure(), path, dpi=dpi or self.dpi)
+        if backend == "pyvista":
+            if ext != ".png":
+                raise ValueError(f"the pyvista backend writes .png only, got {str(path)!r}")
+            self._save_pyvista(path)
+        elif backend == "matplotlib":
+            save_figure(self.figure(), path, dpi=dpi or self.dpi)
+        else:
+            raise ValueError(f"backend must be 'matplotlib' or 'pyvista', got {backend!r}")
         return path
+
+    def _save_pyvista(self, path):
+        import pyvista as pv
+
+        from ._files import atomic_write
+
+        faces, lines, points = self._primitives()
+        pl = pv.Plotter(off_screen=True, window_size=list(self.image_size))
+        pl.set_background("white")
+        # translucent faces need depth peeling, which multisampling defeats
+        pl.disable_anti_aliasing()
+        pl.enable_depth_peeling(number_of_peels=12, occlusion_ratio=0.0)
+        for F, c, e in faces:
+            n, nv = F.shape[0], F.shape[1]
+            mesh = pv.PolyData(F.reshape(-1, 3), np.column_stack([np.full(n, nv), np.arange(n * nv).reshape(n, nv)]).ravel())
+            pl.add_mesh(mesh.clean(), color=c[:3], opacity=float(c[3]), smooth_shading=e is None, show_edges=e is not None,
+                        edge_color=None if e is None else e[:3], specular=0.2)
+        for S, c, w in lines:
+            pts = S.reshape(-1, 3)
+            cells = np.column_stack([np.full(len(S), 2), np.arange(2 * len(S)).reshape(-1, 2)]).ravel()
+            pl.add_mesh(pv.PolyData(pts, lines=cells), color=c[:3], line_width=max(1.0, 1.5 * w))
+        for P, c, sz in points:
+            pl.add_points(P, color=c[:3], point_size=max(2.0, np.sqrt(sz) * 1.6), render_points_as_spheres=True)
+        allp = np.concatenate([F.reshape(-1, 3) for F, _, _ in faces] + [S.reshape(-1, 3) for S, _, _ in lines] + [P for P, _, _ in points])
+        lo, hi = allp.min(axis=0), allp.max(axis=0)
+        if self.boxed:
+            pl.add_mesh(pv.Box(bounds=(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])).extract_all_edges(), color="grey")
+        eye, f, r, u = self._camera(lo, hi)
+        pl.camera_position = [tuple(eye), tuple((lo + hi) / 2), tuple(u)]
+        pl.reset_camera()  # keeps the direction, fits the bounds
+        pl.camera.zoom(1.35)
+        pl.reset_camera_clipping_range()
+        img = pl.screenshot(return_img=True)
+        pl.close()
+        import io
+
+        from matplotlib.image import imsave
+
+        buf = io.BytesIO()
+        imsave(buf, img, format="png", metadata={"Software": None})
+        atomic_write(path, buf.getvalue())
 
 
 def _knot_lines(s, samples=48):
