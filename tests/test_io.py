@@ -159,3 +159,14 @@ def test_loader_on_arbitrary_json(doc):
         bsolid.from_dict({"format": "bsolid", "version": 1, "items": [doc]} if isinstance(doc, dict) else doc)
     except io.FileFormatError:
         pass
+
+
+def test_absurd_sizes_are_refused(tmp_path, monkeypatch):
+    path = tmp_path / "big.json"
+    bsolid.save(path, shapes.torus())
+    monkeypatch.setattr(io, "MAX_NUMBERS", 100)
+    with pytest.raises(io.FileFormatError, match=r"more than 100 numbers in one file"):
+        bsolid.load(path)
+    monkeypatch.setattr(io, "MAX_FILE_BYTES", 1000)
+    with pytest.raises(io.FileFormatError, match=r"more than the limit of 1000"):
+        bsolid.load(path)

@@ -56,6 +56,8 @@ def test_precision_of_reals_is_one_rounding():
         ("{#}", r"unexpected character '#'"),
         ("{" * 100 + "}" * 100, r"nested more than 64 levels"),
         ("{Sqrt[-1]}", r"Sqrt of a negative number"),
+        ("{1*^999999999}", r"outside the range of float64"),
+        ("{1.5*^400}", r"not finite|outside the range"),
     ],
 )
 def test_bad_text(text, match):
@@ -74,3 +76,28 @@ def test_dumps_graphics_complex():
     quads, tris = m.boundary_faces()
     assert len(faces) == len(quads) + len(tris)
     assert min(min(f) for f in faces) == 1 and max(max(f) for f in faces) == len(m.points)  # 1-based
+
+
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@given(st.text(alphabet="{}[](),+-*/^`.0123456789 SqrtPi=;aE", max_size=60))
+def test_loads_raises_only_syntax_errors(text):
+    try:
+        wl.loads(text)
+    except wl.WLSyntaxError:
+        pass
+
+
+@given(st.recursive(st.floats(allow_nan=False, allow_infinity=False) | st.integers(-10**6, 10**6), lambda c: st.lists(c, min_size=1, max_size=4), max_leaves=20))
+def test_numbers_written_as_wl_read_back(value):
+    def fmt(v):
+        if isinstance(v, list):
+            return "{" + ",".join(fmt(x) for x in v) + "}"
+        return wl._fmt(v) if isinstance(v, float) else str(v)
+
+    def norm(v):
+        return [norm(x) for x in v] if isinstance(v, list) else float(v)
+
+    assert norm(wl.loads(fmt(value))) == norm(value)

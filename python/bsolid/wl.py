@@ -62,6 +62,8 @@ def _number(tok):
     mant, tick, _prec = mant.partition("`")
     is_real = "." in mant or tick
     e = int(exp) if exp else 0
+    if abs(e) > 400 or len(mant) > 400:
+        raise WLSyntaxError(f"the number {tok} is outside the range of float64")
     if not is_real:
         return Fraction(int(mant)) * Fraction(10) ** e
     return float(f"{mant}e{e}")  # one correctly rounded decimal conversion
