@@ -62,27 +62,31 @@ pub fn basis_funs(
 /// `1 / (knots[span+r+1] - knots[span+1+r-j])` for `j = 1..=degree`, `r < j`, in
 /// that order. The same recurrence with products instead of divisions.
 #[inline]
-pub fn basis_funs_inv(
-    knots: &[f64],
-    span: usize,
-    degree: usize,
-    t: f64,
-    inv: &[f64],
-    s: &mut BasisScratch,
-    out: &mut [f64],
-) {
+pub fn basis_funs_inv(knots: &[f64], span: usize, degree: usize, t: f64, inv: &[f64], s: &mut BasisScratch, out: &mut [f64]) {
     debug_assert_eq!(s.degree, degree);
+    if degree < 16 {
+        // left/right on the stack: no heap traffic in the hot loop
+        let mut left = [0.0f64; 16];
+        let mut right = [0.0f64; 16];
+        basis_inv_core(knots, span, degree, t, inv, &mut left, &mut right, out);
+    } else {
+        basis_inv_core(knots, span, degree, t, inv, &mut s.left, &mut s.right, out);
+    }
+}
+
+#[inline(always)]
+fn basis_inv_core(knots: &[f64], span: usize, degree: usize, t: f64, inv: &[f64], left: &mut [f64], right: &mut [f64], out: &mut [f64]) {
     out[0] = 1.0;
     let mut k = 0;
     for j in 1..=degree {
-        s.left[j] = t - knots[span + 1 - j];
-        s.right[j] = knots[span + j] - t;
+        left[j] = t - knots[span + 1 - j];
+        right[j] = knots[span + j] - t;
         let mut saved = 0.0;
         for r in 0..j {
             let temp = out[r] * inv[k];
             k += 1;
-            out[r] = saved + s.right[r + 1] * temp;
-            saved = s.left[j - r] * temp;
+            out[r] = saved + right[r + 1] * temp;
+            saved = left[j - r] * temp;
         }
         out[j] = saved;
     }

@@ -207,6 +207,7 @@ pub fn check(knots: &[f64], n: i64, degree: i64, closed: bool) -> Result<()> {
 /// `t` must lie in the domain `[knots[degree], knots[n]]` and the knots must be
 /// valid; a `t` outside is clamped to the first or last span (callers check the
 /// domain before they evaluate).
+#[inline]
 pub fn find_span(knots: &[f64], n: usize, degree: usize, t: f64) -> usize {
     // The last s in [degree, n-1] with knots[s] <= t, then step left over empty
     // spans (only possible at the right end, where t == knots[n]).

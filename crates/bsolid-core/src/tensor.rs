@@ -81,6 +81,7 @@ impl Direction {
     pub fn domain(&self) -> (f64, f64) {
         (self.knots[self.degree], self.knots[self.n_net()])
     }
+    #[inline]
     pub(crate) fn span(&self, t: f64) -> usize {
         find_span(&self.knots, self.n_net(), self.degree, t)
     }
@@ -695,8 +696,9 @@ impl TensorSpline {
 
     /// Homogeneous derivatives of every multi-index of `set` at one point, into `s.hom`.
     fn point(&self, t: [f64; 3], set: &DerivSet, s: &mut PointScratch) {
+        // padded directions keep span 0 and the basis value 1 set at scratch creation
         let mut spans = [0usize; 3];
-        for d in 0..3 {
+        for d in 0..self.ndir {
             let dir = &self.dirs[d];
             let p = dir.degree;
             spans[d] = dir.span(t[d]);
@@ -1029,13 +1031,17 @@ struct PointScratch {
 impl PointScratch {
     fn new(s: &TensorSpline, set: &DerivSet) -> Self {
         let mk = |d: usize| vec![0.0; (set.max[d] + 1) * (s.dirs[d].degree + 1)];
+        let mut ders = [mk(0), mk(1), mk(2)];
+        for der in ders.iter_mut().skip(s.ndir) {
+            der[0] = 1.0; // the single basis function of a padded direction
+        }
         Self {
             basis: [
                 BasisScratch::new(s.dirs[0].degree),
                 BasisScratch::new(s.dirs[1].degree),
                 BasisScratch::new(s.dirs[2].degree),
             ],
-            ders: [mk(0), mk(1), mk(2)],
+            ders,
             hom: vec![0.0; set.indices.len() * s.stride],
             tmp: vec![0.0; s.stride],
             res: vec![0.0; set.indices.len() * s.dim],
