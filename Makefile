@@ -19,7 +19,7 @@ $(VENV)/.venv-ok:
 
 # Build the Rust extension and install the package (editable) with its test extras.
 $(VENV)/.built: $(VENV)/.venv-ok $(RUST_SRC) pyproject.toml
-	$(VENV)/bin/maturin develop --release --extras test -q
+	$(VENV)/bin/maturin develop --release --extras test,bench -q
 	touch $@
 
 demo: $(VENV)/.built
@@ -35,7 +35,9 @@ test-rust:
 test-python: $(VENV)/.built
 	$(PY) -m pytest -q
 
+# The peers side by side (writes BENCHMARKS.md), then the core's criterion benches.
 bench: $(VENV)/.built
+	$(PY) benchmarks/run.py
 	cargo bench -p bsolid-core --bench evaluate
 
 lint: $(VENV)/.built

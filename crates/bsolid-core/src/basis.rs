@@ -62,7 +62,15 @@ pub fn basis_funs(
 /// `1 / (knots[span+r+1] - knots[span+1+r-j])` for `j = 1..=degree`, `r < j`, in
 /// that order. The same recurrence with products instead of divisions.
 #[inline]
-pub fn basis_funs_inv(knots: &[f64], span: usize, degree: usize, t: f64, inv: &[f64], s: &mut BasisScratch, out: &mut [f64]) {
+pub fn basis_funs_inv(
+    knots: &[f64],
+    span: usize,
+    degree: usize,
+    t: f64,
+    inv: &[f64],
+    s: &mut BasisScratch,
+    out: &mut [f64],
+) {
     debug_assert_eq!(s.degree, degree);
     if degree < 16 {
         // left/right on the stack: no heap traffic in the hot loop
@@ -75,7 +83,16 @@ pub fn basis_funs_inv(knots: &[f64], span: usize, degree: usize, t: f64, inv: &[
 }
 
 #[inline(always)]
-fn basis_inv_core(knots: &[f64], span: usize, degree: usize, t: f64, inv: &[f64], left: &mut [f64], right: &mut [f64], out: &mut [f64]) {
+fn basis_inv_core(
+    knots: &[f64],
+    span: usize,
+    degree: usize,
+    t: f64,
+    inv: &[f64],
+    left: &mut [f64],
+    right: &mut [f64],
+    out: &mut [f64],
+) {
     out[0] = 1.0;
     let mut k = 0;
     for j in 1..=degree {

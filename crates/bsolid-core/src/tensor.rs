@@ -665,18 +665,24 @@ impl TensorSpline {
             .map_init(
                 || PointScratch::new(self, set),
                 |s, (chunk, (o, p))| {
-                    for (row, t) in p.chunks_exact(nd).enumerate() {
-                        let mut t3 = [0.0; 3];
-                        t3[..nd].copy_from_slice(t);
-                        self.point(t3, set, s);
-                        set.finish(
-                            &s.hom,
-                            self.stride,
-                            self.dim,
-                            self.is_rational(),
-                            &mut s.res,
-                            &mut o[row * per_point..(row + 1) * per_point],
-                        );
+                    // one multi-index with one output needs no quotient-rule table:
+                    // a fixed-size path without per-point copies of runtime length
+                    let direct = set.indices.len() == 1
+                        && set.outputs.len() == 1
+                        && (!self.is_rational() || set.indices[0] == [0, 0, 0]);
+                    if direct {
+                        match (self.stride, self.is_rational()) {
+                            (1, false) => self.direct_rows::<1>(p, set, s, o, false),
+                            (2, false) => self.direct_rows::<2>(p, set, s, o, false),
+                            (3, false) => self.direct_rows::<3>(p, set, s, o, false),
+                            (4, false) => self.direct_rows::<4>(p, set, s, o, false),
+                            (2, true) => self.direct_rows::<2>(p, set, s, o, true),
+                            (3, true) => self.direct_rows::<3>(p, set, s, o, true),
+                            (4, true) => self.direct_rows::<4>(p, set, s, o, true),
+                            _ => self.general_rows(p, set, s, o, per_point),
+                        }
+                    } else {
+                        self.general_rows(p, set, s, o, per_point);
                     }
                     o.iter()
                         .position(|x| !x.is_finite())
@@ -691,6 +697,68 @@ impl TensorSpline {
                 what,
                 at: format!("params[{row}]"),
             }),
+        }
+    }
+
+    /// Parameter row `t` (ndir values) as three, padded with zeros, without a
+    /// copy of runtime length.
+    #[inline(always)]
+    fn row3(&self, t: &[f64]) -> [f64; 3] {
+        match self.ndir {
+            1 => [t[0], 0.0, 0.0],
+            2 => [t[0], t[1], 0.0],
+            _ => [t[0], t[1], t[2]],
+        }
+    }
+
+    /// Rows of points with a single multi-index and output, stride `C`.
+    fn direct_rows<const C: usize>(
+        &self,
+        p: &[f64],
+        set: &DerivSet,
+        s: &mut PointScratch,
+        o: &mut [f64],
+        rational: bool,
+    ) {
+        let nd = self.ndir;
+        let dim = self.dim;
+        for (t, dst) in p.chunks_exact(nd).zip(o.chunks_exact_mut(dim)) {
+            self.point(self.row3(t), set, s);
+            let mut acc = [0.0; C];
+            acc.copy_from_slice(&s.hom[..C]);
+            if rational {
+                let w = acc[C - 1];
+                for x in 0..C - 1 {
+                    dst[x] = acc[x] / w;
+                }
+            } else {
+                for x in 0..C {
+                    dst[x] = acc[x];
+                }
+            }
+        }
+    }
+
+    /// Rows of points in general: the quotient-rule table of `set`.
+    fn general_rows(
+        &self,
+        p: &[f64],
+        set: &DerivSet,
+        s: &mut PointScratch,
+        o: &mut [f64],
+        per_point: usize,
+    ) {
+        let nd = self.ndir;
+        for (row, t) in p.chunks_exact(nd).enumerate() {
+            self.point(self.row3(t), set, s);
+            set.finish(
+                &s.hom,
+                self.stride,
+                self.dim,
+                self.is_rational(),
+                &mut s.res,
+                &mut o[row * per_point..(row + 1) * per_point],
+            );
         }
     }
 
