@@ -1,4 +1,6 @@
 //! Quick timing of the scattered kernel (not a benchmark; see benches/).
+#![allow(clippy::unwrap_used, missing_docs)]
+
 use bsolid_core::{SplineInput, TensorSpline};
 use std::time::Instant;
 

@@ -82,6 +82,22 @@ pub fn basis_funs_inv(
     }
 }
 
+/// [`basis_funs_inv`] into a fixed array, for degrees below 8: everything on
+/// the stack, for the value kernel.
+#[inline(always)]
+pub fn basis_funs_fixed<const M: usize>(
+    knots: &[f64],
+    span: usize,
+    degree: usize,
+    t: f64,
+    inv: &[f64],
+    out: &mut [f64; M],
+) {
+    let mut left = [0.0f64; M];
+    let mut right = [0.0f64; M];
+    basis_inv_core(knots, span, degree, t, inv, &mut left, &mut right, out);
+}
+
 #[inline(always)]
 fn basis_inv_core(
     knots: &[f64],

@@ -25,6 +25,8 @@ pub const DIRECTION_NAMES: [&str; 3] = ["u", "v", "w"];
 pub const MAX_DERIV: usize = 32;
 /// Points per parallel work unit.
 const CHUNK: usize = 2048;
+/// Degrees below this use the stack-only value kernel.
+const MAXP: usize = 9;
 
 /// One parametric direction: degree, knots (of the wrapped net when closed),
 /// number of user control points, closedness.
@@ -36,18 +38,39 @@ pub struct Direction {
     pub(crate) closed: bool,
     /// Reciprocal knot differences of Cox-de Boor, per span (see [`inverse_differences`]).
     inv: Vec<f64>,
+    /// Span lookup: the domain cut into equal cells, each cell's first span
+    /// (the span search then walks a step or two from there).
+    cells: Vec<u32>,
+    /// Cells per unit parameter.
+    cell_scale: f64,
 }
 
 impl Direction {
     pub(crate) fn new(degree: usize, knots: Vec<f64>, n: usize, closed: bool) -> Self {
         let n_net = if closed { n + degree } else { n };
         let inv = inverse_differences(&knots, n_net, degree);
+        let (lo, hi) = (knots[degree], knots[n_net]);
+        let count = (4 * (n_net - degree)).clamp(1, 1 << 16);
+        let cell_scale = count as f64 / (hi - lo);
+        let cells = (0..count)
+            .map(|c| {
+                find_span(
+                    &knots,
+                    n_net,
+                    degree,
+                    lo + (hi - lo) * c as f64 / count as f64,
+                )
+                .min(n_net - 1) as u32
+            })
+            .collect();
         Self {
             degree,
             knots,
             n,
             closed,
             inv,
+            cells,
+            cell_scale,
         }
     }
     pub(crate) fn trivial() -> Self {
@@ -83,10 +106,26 @@ impl Direction {
     }
     #[inline]
     pub(crate) fn span(&self, t: f64) -> usize {
-        find_span(&self.knots, self.n_net(), self.degree, t)
+        // the lookup cell gives a span at or below the answer; walk up from it.
+        // Same result as `find_span` (checked by the tests on random knots).
+        let n = self.n_net();
+        let (lo, hi) = (self.knots[self.degree], self.knots[n]);
+        if !(t < hi) {
+            return find_span(&self.knots, n, self.degree, t);
+        }
+        let c = ((t - lo) * self.cell_scale) as usize;
+        let mut s = self.cells[c.min(self.cells.len() - 1)] as usize;
+        // the cell boundary may round above t: step back if needed
+        while s > self.degree && self.knots[s] > t {
+            s -= 1;
+        }
+        while s + 1 < n && self.knots[s + 1] <= t {
+            s += 1;
+        }
+        s
     }
     /// The reciprocal knot differences of span `span`.
-    fn inv_row(&self, span: usize) -> &[f64] {
+    pub(crate) fn inv_row(&self, span: usize) -> &[f64] {
         let tri = self.degree * (self.degree + 1) / 2;
         &self.inv[(span - self.degree) * tri..(span - self.degree + 1) * tri]
     }
@@ -670,7 +709,21 @@ impl TensorSpline {
                     let direct = set.indices.len() == 1
                         && set.outputs.len() == 1
                         && (!self.is_rational() || set.indices[0] == [0, 0, 0]);
-                    if direct {
+                    let value = set.indices.len() == 1
+                        && set.indices[0] == [0, 0, 0]
+                        && self.dirs.iter().all(|d| d.degree < MAXP);
+                    if value {
+                        match (self.stride, self.is_rational()) {
+                            (1, false) => self.value_rows::<1>(p, o, false),
+                            (2, false) => self.value_rows::<2>(p, o, false),
+                            (3, false) => self.value_rows::<3>(p, o, false),
+                            (4, false) => self.value_rows::<4>(p, o, false),
+                            (2, true) => self.value_rows::<2>(p, o, true),
+                            (3, true) => self.value_rows::<3>(p, o, true),
+                            (4, true) => self.value_rows::<4>(p, o, true),
+                            _ => self.general_rows(p, set, s, o, per_point),
+                        }
+                    } else if direct {
                         match (self.stride, self.is_rational()) {
                             (1, false) => self.direct_rows::<1>(p, set, s, o, false),
                             (2, false) => self.direct_rows::<2>(p, set, s, o, false),
@@ -711,6 +764,72 @@ impl TensorSpline {
         }
     }
 
+    /// Rows of points: values only, every degree below `MAXP`. Stack arrays
+    /// for spans and basis values, the contraction in registers.
+    fn value_rows<const C: usize>(&self, p: &[f64], o: &mut [f64], rational: bool) {
+        let nd = self.ndir;
+        let dim = self.dim;
+        let deg = [
+            self.dirs[0].degree,
+            self.dirs[1].degree,
+            self.dirs[2].degree,
+        ];
+        let (n2, n3) = (self.dirs[1].n_net(), self.dirs[2].n_net());
+        let run = (deg[2] + 1) * C;
+        for (t, dst) in p.chunks_exact(nd).zip(o.chunks_exact_mut(dim)) {
+            let t3 = self.row3(t);
+            let mut nb = [[0.0f64; MAXP]; 3];
+            let mut first = [0usize; 3];
+            for d in 0..3 {
+                if d >= nd {
+                    nb[d][0] = 1.0;
+                    continue;
+                }
+                let dir = &self.dirs[d];
+                let span = dir.span(t3[d]);
+                first[d] = span - deg[d];
+                crate::basis::basis_funs_fixed(
+                    &dir.knots,
+                    span,
+                    deg[d],
+                    t3[d],
+                    dir.inv_row(span),
+                    &mut nb[d],
+                );
+            }
+            let mut a = [0.0; C];
+            for i in 0..=deg[0] {
+                let mut aj = [0.0; C];
+                for j in 0..=deg[1] {
+                    let base = (((first[0] + i) * n2 + first[1] + j) * n3 + first[2]) * C;
+                    let row = &self.net[base..base + run];
+                    let mut ak = [0.0; C];
+                    for (x, &bw) in row.chunks_exact(C).zip(&nb[2][..=deg[2]]) {
+                        for c in 0..C {
+                            ak[c] += bw * x[c];
+                        }
+                    }
+                    let bv = nb[1][j];
+                    for c in 0..C {
+                        aj[c] += bv * ak[c];
+                    }
+                }
+                let bu = nb[0][i];
+                for c in 0..C {
+                    a[c] += bu * aj[c];
+                }
+            }
+            if rational {
+                let w = a[C - 1];
+                for x in 0..C - 1 {
+                    dst[x] = a[x] / w;
+                }
+            } else {
+                dst[..C].copy_from_slice(&a);
+            }
+        }
+    }
+
     /// Rows of points with a single multi-index and output, stride `C`.
     fn direct_rows<const C: usize>(
         &self,
@@ -732,9 +851,7 @@ impl TensorSpline {
                     dst[x] = acc[x] / w;
                 }
             } else {
-                for x in 0..C {
-                    dst[x] = acc[x];
-                }
+                dst[..C].copy_from_slice(&acc);
             }
         }
     }
@@ -1252,6 +1369,38 @@ impl DerivSet {
                 } else {
                     out[o * dim + x] = v;
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The span lookup table gives exactly `find_span`, also at knots, at
+        /// cell boundaries and at the domain ends, for knots with repeats.
+        #[test]
+        fn span_lookup_equals_find_span(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..5, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
+            let mut knots = vec![0.0; p + 1];
+            let mut x = 0.0;
+            for g in &gaps {
+                x += f64::from(*g) * 0.37;
+                knots.push(x);
+            }
+            let top = x + 1.0;
+            knots.extend(std::iter::repeat_n(top, p + 1));
+            let n = knots.len() - p - 1;
+            prop_assume!(n > p && crate::knots::validate("", &knots, n, p).is_ok());
+            let d = Direction::new(p, knots.clone(), n, false);
+            let (lo, hi) = d.domain();
+            let mut ts: Vec<f64> = fr.iter().map(|f| lo + f * (hi - lo)).collect();
+            ts.extend(knots.iter().copied().filter(|&k| lo <= k && k <= hi));
+            ts.extend((0..=d.cells.len()).map(|c| lo + (hi - lo) * c as f64 / d.cells.len() as f64).filter(|&t| t <= hi));
+            for t in ts {
+                prop_assert_eq!(d.span(t), find_span(&knots, n, p, t), "t = {}", t);
             }
         }
     }
