@@ -157,14 +157,25 @@ impl TensorSpline {
         closed_op: &ClosedOp<'_>,
         new_domain: Option<Vec<f64>>,
     ) -> Result<TensorSpline> {
+        // The operation is linear in the control points and the same for every
+        // slab of the net: run it once on the identity (each "point" a unit row),
+        // which gives its matrix, then apply that matrix along the axis.
         let dir = &self.dirs[axis];
-        let curves = self.fat_curves(axis);
         if !dir.closed {
-            let out: Vec<FatCurve> = curves.iter().map(open_op).collect();
-            let first = &out[0];
-            let n = first.n();
-            let d = Direction::new(first.p, first.knots.clone(), n, false);
-            return self.with_axis(axis, &out, d);
+            let m = dir.n_net();
+            let mut eye = vec![0.0; m * m];
+            for i in 0..m {
+                eye[i * m + i] = 1.0;
+            }
+            let r = open_op(&FatCurve {
+                p: dir.degree,
+                knots: dir.knots.clone(),
+                pts: eye,
+                l: m,
+            });
+            let rows = r.n();
+            let d = Direction::new(r.p, r.knots.clone(), rows, false);
+            return self.apply_along(axis, &r.pts, rows, m, d);
         }
         let (p, n) = (dir.degree, dir.n);
         let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
@@ -183,23 +194,23 @@ impl TensorSpline {
             tau.push(tau[i - n] + period);
         }
         let seam = tau[mid * n + p];
-        let mut out = Vec::with_capacity(curves.len());
-        for c in &curves {
-            let l = c.l;
-            let mut pts = Vec::with_capacity((periods * n + p) * l);
-            for j in 0..periods * n + p {
-                let src = j % n;
-                pts.extend_from_slice(&c.pts[src * l..(src + 1) * l]);
-            }
-            let un = FatCurve {
+        // the unrolled identity: unrolled point j is the user's point j mod n
+        let m = periods * n + p;
+        let mut eye = vec![0.0; m * n];
+        for j in 0..m {
+            eye[j * n + j % n] = 1.0;
+        }
+        let r = closed_op(
+            &FatCurve {
                 p,
                 knots: tau.clone(),
-                pts,
-                l,
-            };
-            out.push(closed_op(&un, &tau, periods, n));
-        }
-        let r = &out[0];
+                pts: eye,
+                l: n,
+            },
+            &tau,
+            periods,
+            n,
+        );
         let np = r.p;
         let n_new = new_dom.len() - 1;
         let first = r
@@ -222,17 +233,55 @@ impl TensorSpline {
                 message: "closed refinement window out of range (internal error)".into(),
             })?;
         let knots = periodic_from_domain(&new_dom, np);
-        let window: Vec<FatCurve> = out
-            .iter()
-            .map(|c| FatCurve {
-                p: np,
-                knots: knots.clone(),
-                pts: c.pts[o * c.l..(o + n_new + np) * c.l].to_vec(),
-                l: c.l,
+        let rows = n_new + np;
+        let window = &r.pts[o * n..(o + rows) * n];
+        let d = Direction::new(np, knots, n_new, true);
+        self.apply_along(axis, window, rows, n, d)
+    }
+
+    /// The net with the matrix `r` (`rows x cols`, row-major) applied along
+    /// `axis` to its first `cols` rows there, and direction `axis` replaced by `dir`.
+    fn apply_along(
+        &self,
+        axis: usize,
+        r: &[f64],
+        rows: usize,
+        cols: usize,
+        dir: Direction,
+    ) -> Result<TensorSpline> {
+        let shape = net_shape(self);
+        let outer: usize = shape[..axis].iter().product();
+        let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
+        // non-zeros per row: the operator is banded
+        let nz: Vec<Vec<(usize, f64)>> = (0..rows)
+            .map(|i| {
+                (0..cols)
+                    .filter_map(|j| {
+                        let v = r[i * cols + j];
+                        (v != 0.0).then_some((j, v))
+                    })
+                    .collect()
             })
             .collect();
-        let d = Direction::new(np, knots, n_new, true);
-        self.with_axis(axis, &window, d)
+        let mut net = vec![0.0; outer * rows * inner];
+        for o in 0..outer {
+            let src = &self.net[o * shape[axis] * inner..(o + 1) * shape[axis] * inner];
+            let dst = &mut net[o * rows * inner..(o + 1) * rows * inner];
+            for (i, row) in nz.iter().enumerate() {
+                let d = &mut dst[i * inner..(i + 1) * inner];
+                for &(j, v) in row {
+                    for (x, &y) in d.iter_mut().zip(&src[j * inner..(j + 1) * inner]) {
+                        *x += v * y;
+                    }
+                }
+            }
+        }
+        let mut new_shape = shape;
+        new_shape[axis] = dir.n_net();
+        debug_assert_eq!(new_shape[axis], rows);
+        let mut dirs = self.dirs.clone();
+        dirs[axis] = dir;
+        self.rebuilt(dirs, new_shape, &net)
     }
 
     fn check_direction(&self, direction: i64) -> Result<usize> {
