@@ -98,6 +98,55 @@ pub fn basis_funs_fixed<const M: usize>(
     basis_inv_core(knots, span, degree, t, inv, &mut left, &mut right, out);
 }
 
+/// The non-zero basis values and their first derivatives, from the same
+/// recurrence: the derivative of degree p comes from the degree p - 1 values,
+/// `N'_{i,p} = p (N_{i,p-1} / (t_{i+p} - t_i) - N_{i+1,p-1} / (t_{i+p+1} - t_{i+1}))`
+/// (Piegl & Tiller eq. 2.7), whose reciprocals are the last row of `inv`.
+#[inline(always)]
+pub fn basis_and_derivative_fixed<const M: usize>(
+    knots: &[f64],
+    span: usize,
+    degree: usize,
+    t: f64,
+    inv: &[f64],
+    val: &mut [f64; M],
+    der: &mut [f64; M],
+) {
+    if degree == 0 {
+        val[0] = 1.0;
+        der[0] = 0.0;
+        return;
+    }
+    let mut left = [0.0f64; M];
+    let mut right = [0.0f64; M];
+    // degree p - 1 values, then one more step for degree p
+    basis_inv_core(knots, span, degree - 1, t, inv, &mut left, &mut right, val);
+    let lower = *val;
+    let k0 = (degree - 1) * degree / 2;
+    let p = degree as f64;
+    for r in 0..=degree {
+        let mut d = 0.0;
+        if r >= 1 {
+            d += lower[r - 1] * inv[k0 + r - 1];
+        }
+        if r < degree {
+            d -= lower[r] * inv[k0 + r];
+        }
+        der[r] = p * d;
+    }
+    // the last step of the recurrence (j = degree)
+    let j = degree;
+    left[j] = t - knots[span + 1 - j];
+    right[j] = knots[span + j] - t;
+    let mut saved = 0.0;
+    for r in 0..j {
+        let temp = lower[r] * inv[k0 + r];
+        val[r] = saved + right[r + 1] * temp;
+        saved = left[j - r] * temp;
+    }
+    val[j] = saved;
+}
+
 #[inline(always)]
 fn basis_inv_core(
     knots: &[f64],
