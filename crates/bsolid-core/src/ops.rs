@@ -11,7 +11,7 @@ use crate::basis::BasisScratch;
 use crate::error::{Error, Result};
 use crate::knots::{validate, validate_periodic};
 use crate::refine::FatCurve;
-use crate::tensor::{dir_prefix, Direction, TensorSpline, DIRECTION_NAMES, PARAM_NAMES};
+use crate::tensor::{dir_prefix, Direction, TensorSpline, DIRECTION_NAMES};
 
 /// An operation on an unrolled closed direction: the curve, its unrolled
 /// knots, the number of periods and the points per period.
@@ -311,23 +311,7 @@ impl TensorSpline {
         let pre = dir_prefix(self.ndir, axis);
         let mut xs = values.to_vec();
         for (k, &x) in xs.iter().enumerate() {
-            if !(lo <= x && x <= hi) {
-                if !x.is_finite() {
-                    return Err(Error::NonFinite {
-                        param: "values".into(),
-                        at: format!("[{k}]"),
-                        value: x,
-                    });
-                }
-                return Err(Error::OutsideDomain {
-                    name: PARAM_NAMES[axis],
-                    at: format!("values[{k}]"),
-                    value: x,
-                    dir: pre,
-                    lo,
-                    hi,
-                });
-            }
+            self.check_param(axis, x, "values", &format!("values[{k}]"))?;
         }
         xs.sort_by(f64::total_cmp);
         if xs.is_empty() {
@@ -701,24 +685,7 @@ impl TensorSpline {
             });
         }
         let dir = &self.dirs[axis];
-        let (lo, hi) = dir.domain();
-        if !(lo <= value && value <= hi) {
-            if !value.is_finite() {
-                return Err(Error::NonFinite {
-                    param: "value".into(),
-                    at: "value".into(),
-                    value,
-                });
-            }
-            return Err(Error::OutsideDomain {
-                name: PARAM_NAMES[axis],
-                at: "value".into(),
-                value,
-                dir: dir_prefix(self.ndir, axis),
-                lo,
-                hi,
-            });
-        }
+        self.check_param(axis, value, "value", "value")?;
         let p = dir.degree;
         let span = dir.span(value);
         let mut sc = BasisScratch::new(p);

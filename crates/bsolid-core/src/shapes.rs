@@ -244,13 +244,31 @@ pub fn torus(major: f64, minor: f64, inner_minor: f64, angle: f64) -> Result<Ten
     }
     let tube = unit_arc(TAU)?;
     let turn = unit_arc(angle)?;
-    let (nv, nw) = (tube.xy.len(), turn.xy.len());
+    // the tube circle's control points in the (radial, z) half-plane
+    turned_meridian(
+        [inner_minor, minor],
+        &tube,
+        |rho, a| (major + rho * a[0], rho * a[1]),
+        &turn,
+    )
+}
+
+/// The solid swept by a meridian section turning about the z axis along
+/// `turn`: u between the two `radii` (degree 1), v along the meridian `arc`
+/// (placed in the (radial, z) half-plane by `place(rho, xy)`), w along `turn`.
+/// Each control point turns on its own circle, weights multiply.
+fn turned_meridian(
+    radii: [f64; 2],
+    arc: &Arc,
+    place: impl Fn(f64, [f64; 2]) -> (f64, f64),
+    turn: &Arc,
+) -> Result<TensorSpline> {
+    let (nv, nw) = (arc.xy.len(), turn.xy.len());
     let mut pts = Vec::with_capacity(2 * nv * nw * 3);
     let mut w = Vec::with_capacity(2 * nv * nw);
-    for rho in [inner_minor, minor] {
-        for (a, &wa) in tube.xy.iter().zip(&tube.w) {
-            // the tube circle's control point in the (radial, z) half-plane
-            let (x, z) = (major + rho * a[0], rho * a[1]);
+    for rho in radii {
+        for (a, &wa) in arc.xy.iter().zip(&arc.w) {
+            let (x, z) = place(rho, *a);
             for (b, &wb) in turn.xy.iter().zip(&turn.w) {
                 pts.extend([x * b[0], x * b[1], z]);
                 w.push(wa * wb);
@@ -262,8 +280,8 @@ pub fn torus(major: f64, minor: f64, inner_minor: f64, angle: f64) -> Result<Ten
         &pts,
         Some(&w),
         [1, 2, 2],
-        [&LINEAR, &tube.knots, &turn.knots],
-        [false, true, turn.closed],
+        [&LINEAR, &arc.knots, &turn.knots],
+        [false, arc.closed, turn.closed],
     )
 }
 
@@ -285,26 +303,12 @@ pub fn sphere(radius: f64, inner_radius: f64) -> Result<TensorSpline> {
     }
     let half = unit_arc(PI)?;
     let turn = unit_arc(TAU)?;
-    let (nv, nw) = (half.xy.len(), turn.xy.len());
-    let mut pts = Vec::with_capacity(2 * nv * nw * 3);
-    let mut w = Vec::with_capacity(2 * nv * nw);
-    for rho in [inner_radius, radius] {
-        for (a, &wa) in half.xy.iter().zip(&half.w) {
-            // the half circle rotated to run from (0, -1) to (0, 1) through (1, 0)
-            let (x, z) = (rho * a[1], -rho * a[0]);
-            for (b, &wb) in turn.xy.iter().zip(&turn.w) {
-                pts.extend([x * b[0], x * b[1], z]);
-                w.push(wa * wb);
-            }
-        }
-    }
-    solid(
-        [2, nv, nw],
-        &pts,
-        Some(&w),
-        [1, 2, 2],
-        [&LINEAR, &half.knots, &turn.knots],
-        [false, false, true],
+    // the half circle rotated to run from (0, -1) to (0, 1) through (1, 0)
+    turned_meridian(
+        [inner_radius, radius],
+        &half,
+        |rho, a| (rho * a[1], -rho * a[0]),
+        &turn,
     )
 }
 

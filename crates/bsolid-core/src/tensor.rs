@@ -532,25 +532,35 @@ impl TensorSpline {
                     } else {
                         format!("params[{row}, {d}]")
                     };
-                    if !x.is_finite() {
-                        return Err(Error::NonFinite {
-                            param: PARAM_NAMES[d].into(),
-                            at,
-                            value: x,
-                        });
-                    }
-                    return Err(Error::OutsideDomain {
-                        name: PARAM_NAMES[d],
-                        at,
-                        value: x,
-                        dir: dir_prefix(nd, d),
-                        lo,
-                        hi,
-                    });
+                    return self.check_param(d, x, PARAM_NAMES[d], &at);
                 }
             }
         }
         Ok(())
+    }
+
+    /// Checks one parameter of direction `d`: finite (else `param` is named)
+    /// and inside the domain (`at` says where it came from).
+    pub(crate) fn check_param(&self, d: usize, value: f64, param: &str, at: &str) -> Result<()> {
+        let (lo, hi) = self.dirs[d].domain();
+        if lo <= value && value <= hi {
+            return Ok(());
+        }
+        if !value.is_finite() {
+            return Err(Error::NonFinite {
+                param: param.into(),
+                at: at.into(),
+                value,
+            });
+        }
+        Err(Error::OutsideDomain {
+            name: PARAM_NAMES[d],
+            at: at.into(),
+            value,
+            dir: dir_prefix(self.ndir, d),
+            lo,
+            hi,
+        })
     }
 
     fn check_deriv(&self, deriv: &[i64]) -> Result<[usize; 3]> {
@@ -649,26 +659,8 @@ impl TensorSpline {
             None => [0; 3],
         };
         for (d, g) in grids.iter().enumerate() {
-            let (lo, hi) = self.dirs[d].domain();
             for (k, &t) in g.iter().enumerate() {
-                if !(lo <= t && t <= hi) {
-                    let at = format!("{}[{k}]", PARAM_NAMES[d]);
-                    if !t.is_finite() {
-                        return Err(Error::NonFinite {
-                            param: PARAM_NAMES[d].into(),
-                            at,
-                            value: t,
-                        });
-                    }
-                    return Err(Error::OutsideDomain {
-                        name: PARAM_NAMES[d],
-                        at,
-                        value: t,
-                        dir: dir_prefix(self.ndir, d),
-                        lo,
-                        hi,
-                    });
-                }
+                self.check_param(d, t, PARAM_NAMES[d], &format!("{}[{k}]", PARAM_NAMES[d]))?;
             }
         }
         let set = if m == [0; 3] {
