@@ -69,7 +69,18 @@ impl TensorSpline {
         &self,
         dirs: [Direction; 3],
         shape: [usize; 3],
-        net: &[f64],
+        net: Vec<f64>,
+    ) -> Result<TensorSpline> {
+        self.rebuilt_nd(self.ndir, dirs, shape, net)
+    }
+
+    /// [`Self::rebuilt`] for a spline of `ndir` directions (an iso-spline has one fewer).
+    fn rebuilt_nd(
+        &self,
+        ndir: usize,
+        dirs: [Direction; 3],
+        shape: [usize; 3],
+        net: Vec<f64>,
     ) -> Result<TensorSpline> {
         let c = self.stride;
         let dim = self.dim;
@@ -92,26 +103,32 @@ impl TensorSpline {
                 }
             }
         }
-        for (d, dir) in dirs.iter().enumerate().take(self.ndir) {
-            let pre = dir_prefix(self.ndir, d);
+        for (d, dir) in dirs.iter().enumerate().take(ndir) {
+            let pre = dir_prefix(ndir, d);
             if dir.closed {
                 validate_periodic(&pre, &dir.knots, dir.n, dir.degree)?;
             } else {
                 validate(&pre, &dir.knots, dir.n, dir.degree)?;
             }
         }
-        let mut s = TensorSpline {
-            ndir: self.ndir,
+        if let Some(k) = net.iter().position(|x| !x.is_finite()) {
+            return Err(Error::Overflow {
+                what: "refinement",
+                at: format!("control point {}", k / c),
+            });
+        }
+        // the homogeneous net is kept as computed (same weight scale), so no
+        // second pass rebuilds it from the derived points
+        Ok(TensorSpline {
+            ndir,
             dim,
             dirs,
             control_points: cp,
             weights: if rational { Some(w) } else { None },
-            net: Vec::new(),
-            stride: 0,
-            wscale: 1.0,
-        };
-        s.build_net()?;
-        Ok(s)
+            net,
+            stride: c,
+            wscale: self.wscale,
+        })
     }
 
     /// The net as fat curves along `axis`: one per combination of the other
@@ -143,7 +160,7 @@ impl TensorSpline {
         }
         let mut dirs = self.dirs.clone();
         dirs[axis] = dir;
-        self.rebuilt(dirs, shape, &net)
+        self.rebuilt(dirs, shape, net)
     }
 
     /// Applies `op` along `axis`. For a closed direction the op runs on an
@@ -264,14 +281,24 @@ impl TensorSpline {
             })
             .collect();
         let mut net = vec![0.0; outer * rows * inner];
-        for o in 0..outer {
-            let src = &self.net[o * shape[axis] * inner..(o + 1) * shape[axis] * inner];
-            let dst = &mut net[o * rows * inner..(o + 1) * rows * inner];
-            for (i, row) in nz.iter().enumerate() {
-                let d = &mut dst[i * inner..(i + 1) * inner];
-                for &(j, v) in row {
-                    for (x, &y) in d.iter_mut().zip(&src[j * inner..(j + 1) * inner]) {
-                        *x += v * y;
+        let src_block = shape[axis] * inner;
+        match inner {
+            // the last axis: each "point" is one homogeneous control point
+            1 => apply_small::<1>(&self.net, &mut net, &nz, outer, src_block, rows),
+            2 => apply_small::<2>(&self.net, &mut net, &nz, outer, src_block, rows),
+            3 => apply_small::<3>(&self.net, &mut net, &nz, outer, src_block, rows),
+            4 => apply_small::<4>(&self.net, &mut net, &nz, outer, src_block, rows),
+            _ => {
+                for o in 0..outer {
+                    let src = &self.net[o * src_block..(o + 1) * src_block];
+                    let dst = &mut net[o * rows * inner..(o + 1) * rows * inner];
+                    for (i, row) in nz.iter().enumerate() {
+                        let d = &mut dst[i * inner..(i + 1) * inner];
+                        for &(j, v) in row {
+                            for (x, &y) in d.iter_mut().zip(&src[j * inner..(j + 1) * inner]) {
+                                *x += v * y;
+                            }
+                        }
                     }
                 }
             }
@@ -281,7 +308,7 @@ impl TensorSpline {
         debug_assert_eq!(new_shape[axis], rows);
         let mut dirs = self.dirs.clone();
         dirs[axis] = dir;
-        self.rebuilt(dirs, new_shape, &net)
+        self.rebuilt(dirs, new_shape, net)
     }
 
     fn check_direction(&self, direction: i64) -> Result<usize> {
@@ -634,7 +661,7 @@ impl TensorSpline {
         }
         let mut dirs = self.dirs.clone();
         dirs.swap(a, b);
-        self.rebuilt(dirs, new_shape, &net)
+        self.rebuilt(dirs, new_shape, net)
     }
 
     /// Applies `x -> A x + b` to the control points (`a` row-major `dim x dim`);
@@ -718,14 +745,11 @@ impl TensorSpline {
                 k += 1;
             }
         }
-        let lower = TensorSpline {
-            ndir: self.ndir - 1,
-            ..self.clone()
-        };
-        lower.rebuilt(
+        self.rebuilt_nd(
+            self.ndir - 1,
             [dirs[0].clone(), dirs[1].clone(), dirs[2].clone()],
             new_shape,
-            &net,
+            net,
         )
     }
 
@@ -838,6 +862,30 @@ pub fn split_affine(
             dim + 1
         ),
     })
+}
+
+/// `apply_along` for rows of `C` values (the last axis): fixed-size inner loops.
+fn apply_small<const C: usize>(
+    src_net: &[f64],
+    net: &mut [f64],
+    nz: &[Vec<(usize, f64)>],
+    outer: usize,
+    src_block: usize,
+    rows: usize,
+) {
+    for o in 0..outer {
+        let src = &src_net[o * src_block..(o + 1) * src_block];
+        let dst = &mut net[o * rows * C..(o + 1) * rows * C];
+        for (i, row) in nz.iter().enumerate() {
+            let mut acc = [0.0; C];
+            for &(j, v) in row {
+                for c in 0..C {
+                    acc[c] += v * src[j * C + c];
+                }
+            }
+            dst[i * C..(i + 1) * C].copy_from_slice(&acc);
+        }
+    }
 }
 
 #[cfg(test)]
