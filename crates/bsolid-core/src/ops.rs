@@ -89,16 +89,18 @@ impl TensorSpline {
         let count = user[0] * user[1] * user[2];
         let mut cp = Vec::with_capacity(count * dim);
         let mut w = Vec::with_capacity(if rational { count } else { 0 });
+        let inv_scale = 1.0 / self.wscale; // a power of two: exact
         for i in 0..user[0] {
             for j in 0..user[1] {
-                for k in 0..user[2] {
-                    let o = ((i * shape[1] + j) * shape[2] + k) * c;
-                    let h = if rational { net[o + dim] } else { 1.0 };
-                    for x in 0..dim {
-                        cp.push(net[o + x] / h);
-                    }
+                // the w-run of the user's points is contiguous in the net
+                let start = (i * shape[1] + j) * shape[2] * c;
+                for q in net[start..start + user[2] * c].chunks_exact(c) {
                     if rational {
-                        w.push(h / self.wscale);
+                        let h = q[dim];
+                        cp.extend(q[..dim].iter().map(|&x| x / h));
+                        w.push(h * inv_scale);
+                    } else {
+                        cp.extend_from_slice(&q[..dim]);
                     }
                 }
             }
