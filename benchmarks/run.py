@@ -15,7 +15,6 @@ import argparse
 import json
 import os
 import platform
-import resource
 import statistics
 import subprocess
 import sys
@@ -139,7 +138,6 @@ def splinepy_spline(s):
     import splinepy
 
     cp = np.asarray(s.control_points)
-    nd = 3
     flat = cp.transpose(2, 1, 0, 3).reshape(-1, 3)
     kv = [np.asarray(k).tolist() for k in s.knots]
     if s.weights is None:

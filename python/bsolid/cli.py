@@ -218,10 +218,6 @@ def _parser():
     return p
 
 
-class _Parser(argparse.ArgumentParser):
-    pass
-
-
 def main(argv=None) -> int:
     parser = _parser()
     try:

@@ -355,7 +355,6 @@ def read_geomdl(path) -> list:
         kind = shape["type"]
         out = []
         for i, d in enumerate(shape["data"]):
-            where = f"{path}: shape.data[{i}]"
             pts = np.array(d["control_points"]["points"], dtype=float)
             w = d["control_points"].get("weights")
             w = None if w is None else np.array(w, dtype=float)

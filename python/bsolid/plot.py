@@ -17,7 +17,6 @@ Scene(2 items, view_point=(3.0, -1.6, 0.8))
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 from dataclasses import dataclass
 
@@ -229,7 +228,7 @@ class Scene:
                 else:
                     add_faces(item.points, item.cells, st, MMA_BLUE, edge=st.edgecolor)
             elif isinstance(item, BSplineCurve):
-                add_line(item.sample(opt["plot_points"]), st.color or MMA_BLUE, st.linewidth or 2.0)
+                add_line(item.sample(opt["plot_points"], per_span=None if opt["plot_points"] else 16), st.color or MMA_BLUE, st.linewidth or 2.0)
                 if opt["polygon"] is None or opt["polygon"]:
                     add_line(item.control_points, "green", 1.0)
                     add_points(item.control_points, "red", st.pointsize or 25)

@@ -460,21 +460,12 @@ class BSplineCurve(_TensorProduct):
     _NDIR = 1
     __slots__ = ()
 
-    def sample(self, plot_points=None):
+    def sample(self, plot_points=None, per_span=None):
         """Points along the curve, (N, dim): ``plot_points`` equally spaced
-        parameters, or by default every knot plus a few samples per span."""
-        from . import _core
-
-        counts = self._counts(plot_points)
-        if counts[0] is not None and counts[0] < 2:
-            raise ValueError(f"plot_points must be at least 2, got {counts[0]}")
-        lo, hi = self.domain
-        if counts[0] is not None:
-            t = np.linspace(lo, hi, counts[0])
-        else:
-            k = np.unique(self.knots[self.degree:len(self.knots) - self.degree])
-            per = 1 if self.degree <= 1 else int(np.clip(np.ceil(48 / max(1, len(k) - 1)), 2, 16))
-            t = np.concatenate([np.linspace(a, b, per, endpoint=False) for a, b in zip(k[:-1], k[1:])] + [[hi]])
+        parameters, or by default every knot plus a few samples (``per_span``)
+        in every span, by the same rule as :meth:`BSplineSurface.mesh`."""
+        ps = None if per_span is None else as_int(per_span, "per_span")
+        (t,) = self._s.sample_parameters(self._counts(plot_points), ps)
         return self.evaluate(t)
 
     def evaluate_grid(self, u, *, deriv=None):  # noqa: D102 - same as the base, one direction

@@ -396,6 +396,18 @@ impl TensorSpline {
             let r = [v[0] - p[0], v[1] - p[1], v[2] - p[2]];
             Some((r, (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt()))
         };
+        // take `y` when it is closer to the target than the current iterate
+        let accept = |y: &[f64; 3], x: &mut [f64; 3], r: &mut [f64; 3], dist: &mut f64| -> bool {
+            match eval(y) {
+                Some((ry, dy)) if dy < *dist => {
+                    *x = *y;
+                    *r = ry;
+                    *dist = dy;
+                    true
+                }
+                _ => false,
+            }
+        };
         let Some((mut r, mut dist)) = eval(&x) else {
             return Inversion {
                 params: x,
@@ -470,14 +482,9 @@ impl TensorSpline {
                         t.clamp(dom[c].0, dom[c].1)
                     };
                 }
-                if let Some((ry, dy)) = eval(&y) {
-                    if dy < dist {
-                        x = y;
-                        r = ry;
-                        dist = dy;
-                        moved = true;
-                        break;
-                    }
+                if accept(&y, &mut x, &mut r, &mut dist) {
+                    moved = true;
+                    break;
                 }
                 step *= 0.5;
             }
@@ -491,14 +498,7 @@ impl TensorSpline {
                         (x[c] + dx[c]).clamp(dom[c].0, dom[c].1)
                     };
                 }
-                if let Some((ry, dy)) = eval(&y) {
-                    if dy < dist {
-                        x = y;
-                        r = ry;
-                        dist = dy;
-                        moved = true;
-                    }
-                }
+                moved = accept(&y, &mut x, &mut r, &mut dist);
             }
             if !moved {
                 break;

@@ -390,6 +390,12 @@ pub fn sample_parameters(
     per_span: Option<usize>,
 ) -> Result<Vec<f64>> {
     let (lo, hi) = dir.domain();
+    if per_span == Some(0) {
+        return Err(Error::Invalid {
+            param: "per_span".into(),
+            message: "must be at least 1, got 0".into(),
+        });
+    }
     if let Some(n) = count {
         if n < 2 {
             return Err(Error::Invalid {
@@ -412,7 +418,7 @@ pub fn sample_parameters(
     breaks.dedup();
     let spans = breaks.len() - 1;
     let per = match per_span {
-        Some(k) if dir.degree() > 1 => k.max(1),
+        Some(k) if dir.degree() > 1 => k,
         _ if dir.degree() <= 1 => 1,
         _ => 24usize.div_ceil(spans).clamp(2, 8),
     };

@@ -495,10 +495,7 @@ impl TensorSpline {
             if is_clamped {
                 continue;
             }
-            let curves = s.fat_curves(axis);
-            let out: Vec<FatCurve> = curves.iter().map(FatCurve::clamp).collect();
-            let d = Direction::new(p, out[0].knots.clone(), out[0].n(), false);
-            s = s.with_axis(axis, &out, d)?;
+            s = s.clamped_axis(axis)?;
         }
         Ok(s)
     }

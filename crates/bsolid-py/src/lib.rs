@@ -21,6 +21,22 @@ fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f6
         .map_err(|_| PyValueError::new_err(format!("{name} must be a C-contiguous float64 array")))
 }
 
+/// Runs `f` on the rows of `params` (N, ndir) with the GIL released and
+/// returns its values as an array of shape `(N, *tail)`.
+fn rows<'py>(
+    py: Python<'py>,
+    params: &PyReadonlyArrayDyn<'py, f64>,
+    tail: &[usize],
+    f: impl FnOnce(&[f64]) -> bsolid_core::Result<Vec<f64>> + Send,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let n = params.shape().first().copied().unwrap_or(0);
+    let p = slice(params, "params")?;
+    let out = py.detach(|| f(p)).map_err(value_error)?;
+    let mut shape = vec![n];
+    shape.extend_from_slice(tail);
+    to_array(py, out, shape)
+}
+
 fn to_array<'py>(
     py: Python<'py>,
     data: Vec<f64>,
@@ -124,10 +140,7 @@ impl PyTensorSpline {
         py: Python<'py>,
         params: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = params.shape().first().copied().unwrap_or(0);
-        let p = slice(&params, "params")?;
-        let out = py.detach(|| self.inner.evaluate(p)).map_err(value_error)?;
-        to_array(py, out, vec![n, self.inner.dim()])
+        rows(py, &params, &[self.inner.dim()], |p| self.inner.evaluate(p))
     }
 
     /// The mixed derivative `deriv` at `params` (N, ndir): an array (N, dim).
@@ -137,12 +150,9 @@ impl PyTensorSpline {
         params: PyReadonlyArrayDyn<'py, f64>,
         deriv: Vec<i64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = params.shape().first().copied().unwrap_or(0);
-        let p = slice(&params, "params")?;
-        let out = py
-            .detach(|| self.inner.derivative(p, &deriv))
-            .map_err(value_error)?;
-        to_array(py, out, vec![n, self.inner.dim()])
+        rows(py, &params, &[self.inner.dim()], |p| {
+            self.inner.derivative(p, &deriv)
+        })
     }
 
     /// The Jacobian at `params` (N, ndir): an array (N, dim, ndir).
@@ -151,10 +161,9 @@ impl PyTensorSpline {
         py: Python<'py>,
         params: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = params.shape().first().copied().unwrap_or(0);
-        let p = slice(&params, "params")?;
-        let out = py.detach(|| self.inner.jacobian(p)).map_err(value_error)?;
-        to_array(py, out, vec![n, self.inner.dim(), self.inner.ndir()])
+        rows(py, &params, &[self.inner.dim(), self.inner.ndir()], |p| {
+            self.inner.jacobian(p)
+        })
     }
 
     /// Points (or a derivative) on a tensor grid: an array (len(g0), ..., dim).
@@ -248,12 +257,7 @@ impl PyTensorSpline {
         py: Python<'py>,
         params: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = params.shape().first().copied().unwrap_or(0);
-        let p = slice(&params, "params")?;
-        let out = py
-            .detach(|| self.inner.jacobian_determinant(p))
-            .map_err(value_error)?;
-        to_array(py, out, vec![n])
+        rows(py, &params, &[], |p| self.inner.jacobian_determinant(p))
     }
     #[allow(clippy::type_complexity)]
     fn cell_jacobians(
@@ -302,6 +306,29 @@ impl PyTensorSpline {
             conv,
             to_array(py, dist, vec![n])?,
         ))
+    }
+    /// Sample parameters per direction (`bsolid_core::mesh::sample_parameters`).
+    #[pyo3(signature = (counts, per_span=None))]
+    fn sample_parameters(
+        &self,
+        counts: Vec<Option<usize>>,
+        per_span: Option<usize>,
+    ) -> PyResult<Vec<Vec<f64>>> {
+        if counts.len() != self.inner.ndir() {
+            return Err(PyValueError::new_err(format!(
+                "plot_points must have one count per direction ({}), got {}",
+                self.inner.ndir(),
+                counts.len()
+            )));
+        }
+        self.inner
+            .directions()
+            .iter()
+            .zip(&counts)
+            .map(|(d, &c)| {
+                bsolid_core::mesh::sample_parameters(d, c, per_span).map_err(value_error)
+            })
+            .collect()
     }
     #[pyo3(signature = (counts, per_span=None))]
     fn mesh<'py>(
