@@ -24,7 +24,11 @@ fn main() {
     let t: Vec<f64> = (0..3 * m)
         .map(|i| (i as f64 * 0.618_033_988_75) % 1.0)
         .collect();
-    for (n, p) in [(1, 0), (2, 1), (20, 1), (20, 3)] {
+    let only: Option<usize> = std::env::var("CASE").ok().and_then(|s| s.parse().ok());
+    for (ci, (n, p)) in [(1, 0), (2, 1), (20, 1), (20, 3)].into_iter().enumerate() {
+        if only.is_some_and(|o| o != ci) {
+            continue;
+        }
         let c = solid(n, p);
         for _ in 0..2 {
             let a = Instant::now();

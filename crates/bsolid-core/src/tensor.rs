@@ -13,6 +13,10 @@
 
 use rayon::prelude::*;
 
+mod kernels;
+pub use kernels::Slot;
+use kernels::fma;
+
 use crate::basis::{basis_funs_inv, ders_basis_funs, BasisScratch};
 use crate::error::{check_finite, fmt_shape, index_of, Error, Result};
 use crate::knots::{clamped_uniform, find_span, periodic_uniform, validate, validate_periodic};
@@ -104,7 +108,7 @@ impl Direction {
     pub fn domain(&self) -> (f64, f64) {
         (self.knots[self.degree], self.knots[self.n_net()])
     }
-    #[inline]
+    #[inline(always)]
     pub(crate) fn span(&self, t: f64) -> usize {
         // the lookup cell gives a span at or below the answer; walk up from it.
         // Same result as `find_span` (checked by the tests on random knots).
@@ -218,6 +222,13 @@ pub(crate) fn kind_name(ndir: usize) -> &'static str {
         2 => "a surface",
         _ => "a solid",
     }
+}
+
+/// A vector of `len` values filled by `fill`.
+fn filled(len: usize, fill: impl FnOnce(&mut [f64]) -> Result<()>) -> Result<Vec<f64>> {
+    let mut v = vec![0.0; len];
+    fill(&mut v)?;
+    Ok(v)
 }
 
 impl TensorSpline {
@@ -600,8 +611,20 @@ impl TensorSpline {
     /// # Errors
     /// A parameter that is not finite or outside its direction's domain.
     pub fn evaluate(&self, params: &[f64]) -> Result<Vec<f64>> {
+        filled(self.dim * (params.len() / self.ndir), |o| self.evaluate_into(params, o))
+    }
+
+    /// [`Self::evaluate`] into `out` (`dim` values per row of `params`): a
+    /// slice of `f64`, or of `MaybeUninit<f64>` (memory that need not be
+    /// initialised, see [`Slot`]); every value is written once. On error the
+    /// contents of `out` are unspecified.
+    ///
+    /// # Errors
+    /// A bad parameter, or an `out` of the wrong length.
+    pub fn evaluate_into<T: Slot>(&self, params: &[f64], out: &mut [T]) -> Result<()> {
         self.check_params(params)?;
-        self.scattered(params, &DerivSet::value(self.is_rational()), "evaluate")
+        self.check_out(out, params.len() / self.ndir * self.dim)?;
+        self.scattered(params, &DerivSet::value(self.is_rational()), "evaluate", out)
     }
 
     /// The mixed partial derivative `d^(a+b+c) r / du^a dv^b dw^c` at each row of
@@ -614,12 +637,29 @@ impl TensorSpline {
     /// # Errors
     /// A malformed `deriv` or a bad parameter.
     pub fn derivative(&self, params: &[f64], deriv: &[i64]) -> Result<Vec<f64>> {
+        filled(self.dim * (params.len() / self.ndir), |o| {
+            self.derivative_into(params, deriv, o)
+        })
+    }
+
+    /// [`Self::derivative`] into `out`, as [`Self::evaluate_into`].
+    ///
+    /// # Errors
+    /// A malformed `deriv`, a bad parameter or an `out` of the wrong length.
+    pub fn derivative_into<T: Slot>(
+        &self,
+        params: &[f64],
+        deriv: &[i64],
+        out: &mut [T],
+    ) -> Result<()> {
         let m = self.check_deriv(deriv)?;
         self.check_params(params)?;
+        self.check_out(out, params.len() / self.ndir * self.dim)?;
         self.scattered(
             params,
             &DerivSet::derivative(m, self.is_rational()),
             "derivative",
+            out,
         )
     }
 
@@ -629,11 +669,21 @@ impl TensorSpline {
     /// # Errors
     /// A bad parameter.
     pub fn jacobian(&self, params: &[f64]) -> Result<Vec<f64>> {
+        filled(self.dim * params.len(), |o| self.jacobian_into(params, o))
+    }
+
+    /// [`Self::jacobian`] into `out`, as [`Self::evaluate_into`].
+    ///
+    /// # Errors
+    /// A bad parameter or an `out` of the wrong length.
+    pub fn jacobian_into<T: Slot>(&self, params: &[f64], out: &mut [T]) -> Result<()> {
         self.check_params(params)?;
+        self.check_out(out, params.len() / self.ndir * self.dim * self.ndir)?;
         self.scattered(
             params,
             &DerivSet::jacobian(self.ndir, self.is_rational()),
             "jacobian",
+            out,
         )
     }
 
@@ -644,6 +694,20 @@ impl TensorSpline {
     /// # Errors
     /// The wrong number of grids, a bad parameter or a malformed `deriv`.
     pub fn evaluate_grid(&self, grids: &[&[f64]], deriv: Option<&[i64]>) -> Result<Vec<f64>> {
+        let n = grids.iter().map(|g| g.len()).product::<usize>() * self.dim;
+        filled(n, |o| self.evaluate_grid_into(grids, deriv, o))
+    }
+
+    /// [`Self::evaluate_grid`] into `out`, as [`Self::evaluate_into`].
+    ///
+    /// # Errors
+    /// As [`Self::evaluate_grid`], or an `out` of the wrong length.
+    pub fn evaluate_grid_into<T: Slot>(
+        &self,
+        grids: &[&[f64]],
+        deriv: Option<&[i64]>,
+        out: &mut [T],
+    ) -> Result<()> {
         if grids.len() != self.ndir {
             return Err(Error::Invalid {
                 param: "grid".into(),
@@ -663,6 +727,7 @@ impl TensorSpline {
                 self.check_param(d, t, PARAM_NAMES[d], &format!("{}[{k}]", PARAM_NAMES[d]))?;
             }
         }
+        self.check_out(out, grids.iter().map(|g| g.len()).product::<usize>() * self.dim)?;
         let set = if m == [0; 3] {
             DerivSet::value(self.is_rational())
         } else {
@@ -671,42 +736,62 @@ impl TensorSpline {
         let zero = [0.0];
         let mut g3: [&[f64]; 3] = [&zero, &zero, &zero];
         g3[..self.ndir].copy_from_slice(grids);
-        self.grid(g3, &set)
+        self.grid(g3, &set, out)
+    }
+
+    fn check_out<T>(&self, out: &[T], len: usize) -> Result<()> {
+        if out.len() == len {
+            Ok(())
+        } else {
+            Err(Error::Invalid {
+                param: "out".into(),
+                message: format!("must have {len} values, got {}", out.len()),
+            })
+        }
     }
 
     // ----- kernels -------------------------------------------------------
 
-    /// Scattered evaluation of the outputs of `set` at every parameter row.
+    /// Scattered evaluation of the outputs of `set` at every parameter row, into `out`.
     ///
     /// Each chunk checks its own output while it is in cache; a non-finite
     /// value (possible only for extreme but valid input) is an error, never a
     /// returned NaN.
-    fn scattered(&self, params: &[f64], set: &DerivSet, what: &'static str) -> Result<Vec<f64>> {
+    fn scattered<T: Slot>(
+        &self,
+        params: &[f64],
+        set: &DerivSet,
+        what: &'static str,
+        out: &mut [T],
+    ) -> Result<()> {
         let nd = self.ndir;
         let npts = params.len() / nd;
         let per_point = set.outputs.len() * self.dim;
-        let mut out = vec![0.0; npts * per_point];
         if npts == 0 {
-            return Ok(out);
+            return Ok(());
         }
+        // one multi-index with one output needs no quotient-rule table:
+        // a fixed-size path without per-point copies of runtime length
+        let direct = set.indices.len() == 1
+            && set.outputs.len() == 1
+            && (!self.is_rational() || set.indices[0] == [0, 0, 0]);
+        let value = set.indices.len() == 1 && set.indices[0] == [0, 0, 0];
+        let fixed = value && kernels::fits(self);
+        let value = value && self.dirs.iter().all(|d| d.degree < MAXP);
+        let jac = set.component_major && self.stride <= 4 && self.dirs.iter().all(|d| d.degree < MAXP);
         let bad = out
             .par_chunks_mut(CHUNK * per_point)
             .zip(params.par_chunks(CHUNK * nd))
             .enumerate()
             .map_init(
-                || PointScratch::new(self, set),
-                |s, (chunk, (o, p))| {
-                    // one multi-index with one output needs no quotient-rule table:
-                    // a fixed-size path without per-point copies of runtime length
-                    let direct = set.indices.len() == 1
-                        && set.outputs.len() == 1
-                        && (!self.is_rational() || set.indices[0] == [0, 0, 0]);
-                    let value = set.indices.len() == 1
-                        && set.indices[0] == [0, 0, 0]
-                        && self.dirs.iter().all(|d| d.degree < MAXP);
-                    let jac = set.component_major
-                        && self.stride <= 4
-                        && self.dirs.iter().all(|d| d.degree < MAXP);
+                || (PointScratch::new(self, set), Vec::new()),
+                |(s, buf), (chunk, (out, p))| {
+                    if fixed {
+                        return kernels::value_rows(self, p, out).map(|k| chunk * CHUNK + k);
+                    }
+                    // the general kernels write a buffer in cache, copied out once
+                    buf.resize(out.len(), 0.0);
+                    let o = &mut buf[..];
                     if jac {
                         match self.stride {
                             1 => self.jacobian_rows::<1>(p, o),
@@ -714,7 +799,7 @@ impl TensorSpline {
                             3 => self.jacobian_rows::<3>(p, o),
                             _ => self.jacobian_rows::<4>(p, o),
                         }
-                    } else if value {
+                    } else if value && self.stride <= 4 {
                         match (self.stride, self.is_rational()) {
                             (1, false) => self.value_rows::<1>(p, o, false),
                             (2, false) => self.value_rows::<2>(p, o, false),
@@ -725,7 +810,7 @@ impl TensorSpline {
                             (4, true) => self.value_rows::<4>(p, o, true),
                             _ => self.general_rows(p, set, s, o, per_point),
                         }
-                    } else if direct {
+                    } else if direct && self.stride <= 4 {
                         match (self.stride, self.is_rational()) {
                             (1, false) => self.direct_rows::<1>(p, set, s, o, false),
                             (2, false) => self.direct_rows::<2>(p, set, s, o, false),
@@ -739,15 +824,13 @@ impl TensorSpline {
                     } else {
                         self.general_rows(p, set, s, o, per_point);
                     }
-                    o.iter()
-                        .position(|x| !x.is_finite())
-                        .map(|k| chunk * CHUNK + k / per_point)
+                    kernels::copy_checked(o, out, per_point).map(|k| chunk * CHUNK + k)
                 },
             )
             .flatten()
             .min();
         match bad {
-            None => Ok(out),
+            None => Ok(()),
             Some(row) => Err(Error::Overflow {
                 what,
                 at: format!("params[{row}]"),
@@ -1077,16 +1160,16 @@ impl TensorSpline {
         }
     }
 
-    /// Separable grid evaluation; like [`Self::scattered`], a non-finite result is an error.
-    fn grid(&self, grids: [&[f64]; 3], set: &DerivSet) -> Result<Vec<f64>> {
+    /// Separable grid evaluation into `out`; like [`Self::scattered`], a
+    /// non-finite result is an error.
+    fn grid<T: Slot>(&self, grids: [&[f64]; 3], set: &DerivSet, out: &mut [T]) -> Result<()> {
         let c = self.stride;
         let dim = self.dim;
         let rational = self.is_rational();
-        let [mu, mv, mw] = [grids[0].len(), grids[1].len(), grids[2].len()];
+        let [mv, mw] = [grids[1].len(), grids[2].len()];
         let per_point = set.outputs.len() * dim;
-        let mut out = vec![0.0; mu * mv * mw * per_point];
         if out.is_empty() {
-            return Ok(out);
+            return Ok(());
         }
         // One basis matrix per direction and derivative order: spans[d][a], vals[d][(a * (max+1) + k) * (p+1) + i].
         let mats: Vec<BasisMatrix> = (0..3)
@@ -1114,9 +1197,10 @@ impl TensorSpline {
                         vec![0.0; hom_len],     // hom: then along w, per multi-index
                         vec![0.0; nset * c],
                         vec![0.0; nset * dim],
+                        vec![0.0; if fused { 0 } else { mv * mw * per_point }],
                     )
                 },
-                |(t1, t2, hom, pt, res), (a, o)| {
+                |(t1, t2, hom, pt, res, buf), (a, out)| {
                     let su = mats[0].spans[a];
                     for (mi, m) in set.indices.iter().enumerate() {
                         // u: t1[j, k, :] = sum_i Bu[a, i] P[su - p + i, j, k, :]
@@ -1126,7 +1210,7 @@ impl TensorSpline {
                             let slab = &self.net
                                 [(su - p + i) * n2 * n3 * c..(su - p + i + 1) * n2 * n3 * c];
                             for (x, &y) in t1.iter_mut().zip(slab) {
-                                *x += b * y;
+                                *x = fma(b, y, *x);
                             }
                         }
                         // v: t2[b, k, :] = sum_j Bv[b, j] t1[sv - q + j, k, :]
@@ -1138,20 +1222,15 @@ impl TensorSpline {
                             for (j, &b) in bv.iter().enumerate() {
                                 let src = &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
                                 for (x, &y) in dst.iter_mut().zip(src) {
-                                    *x += b * y;
+                                    *x = fma(b, y, *x);
                                 }
                             }
                         }
                         // w: hom[mi, b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]
                         if fused {
                             // one multi-index, one output: contract and finish straight into `o`
-                            match c {
-                                1 => fused_w::<1>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
-                                2 => fused_w::<2>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
-                                3 => fused_w::<3>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
-                                _ => fused_w::<4>(t2, &mats[2], m[2], mv, n3, r, dim, rational, o),
-                            }
-                            continue;
+                            return kernels::grid_w(c, t2, &mats[2], m[2], mv, n3, r, rational, out)
+                                .map(|k| (a, k));
                         }
                         for bi in 0..mv {
                             for g in 0..mw {
@@ -1163,33 +1242,30 @@ impl TensorSpline {
                                 let src = &t2[(bi * n3 + sw - r) * c..(bi * n3 + sw + 1) * c];
                                 for (k, &b) in bw.iter().enumerate() {
                                     for (x, &y) in dst.iter_mut().zip(&src[k * c..(k + 1) * c]) {
-                                        *x += b * y;
+                                        *x = fma(b, y, *x);
                                     }
                                 }
                             }
                         }
                     }
-                    if !fused {
-                        for bi in 0..mv {
-                            for g in 0..mw {
-                                for mi in 0..nset {
-                                    let base = (mi * mv * mw + bi * mw + g) * c;
-                                    pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
-                                }
-                                let off = (bi * mw + g) * per_point;
-                                set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
+                    let o = &mut buf[..];
+                    for bi in 0..mv {
+                        for g in 0..mw {
+                            for mi in 0..nset {
+                                let base = (mi * mv * mw + bi * mw + g) * c;
+                                pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
                             }
+                            let off = (bi * mw + g) * per_point;
+                            set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
                         }
                     }
-                    o.iter()
-                        .position(|x| !x.is_finite())
-                        .map(|k| (a, k / per_point))
+                    kernels::copy_checked(o, out, per_point).map(|k| (a, k))
                 },
             )
             .flatten()
             .min();
         match bad {
-            None => Ok(out),
+            None => Ok(()),
             Some((a, k)) => {
                 let (b, g) = (k / mw, k % mw);
                 let idx = [a, b, g];
@@ -1201,48 +1277,6 @@ impl TensorSpline {
                     what: "evaluate_grid",
                     at,
                 })
-            }
-        }
-    }
-}
-
-/// The last (w) stage of a grid for one u-index: for every (v, w) grid point
-/// `acc = sum_k Bw[g, k] t2[b, sw - r + k, :]`, then the point itself (divided by
-/// its weight when rational) written to `o`.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn fused_w<const C: usize>(
-    t2: &[f64],
-    bw: &BasisMatrix,
-    order: usize,
-    mv: usize,
-    n3: usize,
-    r: usize,
-    dim: usize,
-    rational: bool,
-    o: &mut [f64],
-) {
-    let mw = bw.spans.len();
-    for bi in 0..mv {
-        let row = &t2[bi * n3 * C..(bi + 1) * n3 * C];
-        let out_row = &mut o[bi * mw * dim..(bi + 1) * mw * dim];
-        for (g, dst) in out_row.chunks_exact_mut(dim).enumerate() {
-            let sw = bw.spans[g];
-            let b = bw.row(g, order);
-            let src = &row[(sw - r) * C..(sw + 1) * C];
-            let mut acc = [0.0; C];
-            for (x, &bk) in src.chunks_exact(C).zip(b) {
-                for cc in 0..C {
-                    acc[cc] += bk * x[cc];
-                }
-            }
-            if rational {
-                let inv = 1.0 / acc[dim.min(C - 1)];
-                for (d, a) in dst.iter_mut().zip(&acc) {
-                    *d = a * inv;
-                }
-            } else {
-                dst.copy_from_slice(&acc[..dim]);
             }
         }
     }

@@ -203,6 +203,50 @@ proptest! {
         }
     }
 
+    /// The evaluator (the fixed-degree kernels for degrees up to 3, the
+    /// general ones above) equals the definition: the sum over every control
+    /// point of its tensor-product basis function times the (weighted) point,
+    /// each basis function from `basis_function` alone. Also the same values,
+    /// bit for bit, through `evaluate_into` into a slice it must overwrite.
+    #[test]
+    fn evaluate_equals_the_defining_sum(case in spline_case(true), rational in any::<bool>(), fr in prop::collection::vec(0.0f64..=1.0, 3..60)) {
+        let case = if rational { case } else { case.with(case.points.clone(), None) };
+        let s = case.build();
+        let (nd, dim) = (case.ndir, case.dim);
+        let x = params(&s, &fr);
+        let got = s.evaluate(&x).unwrap();
+        let mut raw = vec![f64::NAN; got.len()];
+        s.evaluate_into(&x, &mut raw).unwrap();
+        for (a, b) in raw.iter().zip(&got) {
+            prop_assert_eq!(a.to_bits(), b.to_bits());
+        }
+        let count: usize = case.shape.iter().product();
+        for (t, g) in x.chunks(nd).zip(got.chunks(dim)) {
+            let mut num = vec![0.0; dim];
+            let mut den = 0.0;
+            let mut scale = 0.0f64;
+            for flat in 0..count {
+                let mut rest = flat;
+                let mut b = 1.0;
+                for d in (0..nd).rev() {
+                    let i = rest % case.shape[d];
+                    rest /= case.shape[d];
+                    b *= basis_function(case.degree[d] as i64, &case.knots[d], i as i64, &[t[d]], 0).unwrap()[0];
+                }
+                let w = case.weights.as_ref().map_or(1.0, |w| w[flat]);
+                for c in 0..dim {
+                    num[c] += b * w * case.points[flat * dim + c];
+                    scale = scale.max(case.points[flat * dim + c].abs());
+                }
+                den += b * w;
+            }
+            for c in 0..dim {
+                let want = if case.weights.is_some() { num[c] / den } else { num[c] };
+                prop_assert!((g[c] - want).abs() <= 1e-13 * (1.0 + scale), "{} vs {} at {:?}", g[c], want, t);
+            }
+        }
+    }
+
     #[test]
     fn unit_weights_equal_the_polynomial_spline(case in spline_case(false), fr in prop::collection::vec(0.0f64..=1.0, 3..60)) {
         let s = case.build();

@@ -8,6 +8,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
+use std::mem::MaybeUninit;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -21,20 +22,48 @@ fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f6
         .map_err(|_| PyValueError::new_err(format!("{name} must be a C-contiguous float64 array")))
 }
 
-/// Runs `f` on the rows of `params` (N, ndir) with the GIL released and
-/// returns its values as an array of shape `(N, *tail)`.
+/// Runs `f` on the rows of `params` (N, ndir) with the GIL released, writing
+/// a new array of shape `(N, *tail)`.
 fn rows<'py>(
     py: Python<'py>,
     params: &PyReadonlyArrayDyn<'py, f64>,
     tail: &[usize],
-    f: impl FnOnce(&[f64]) -> bsolid_core::Result<Vec<f64>> + Send,
+    f: impl FnOnce(&[f64], &mut [MaybeUninit<f64>]) -> bsolid_core::Result<()> + Send,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let n = params.shape().first().copied().unwrap_or(0);
     let p = slice(params, "params")?;
-    let out = py.detach(|| f(p)).map_err(value_error)?;
     let mut shape = vec![n];
     shape.extend_from_slice(tail);
-    to_array(py, out, shape)
+    fill_new(py, shape, |out| f(p, out))
+}
+
+/// A new array of `shape` whose every element `fill` writes, with the GIL
+/// released. The array is allocated by NumPy and not zeroed first: the core
+/// writes each value once (as `MaybeUninit<f64>`, never reading it), so a
+/// large result costs one pass over its memory.
+fn fill_new<'py>(
+    py: Python<'py>,
+    shape: Vec<usize>,
+    fill: impl FnOnce(&mut [MaybeUninit<f64>]) -> bsolid_core::Result<()> + Send,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let len: usize = shape.iter().product();
+    // SAFETY: a fresh C-contiguous float64 array; f64 needs no drop, and no
+    // reference to its elements exists until `fill` has written all of them.
+    let arr = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
+    // the pointer crosses `detach` as an address (raw pointers are not Send)
+    let addr = arr.data() as usize;
+    py.detach(|| {
+        if len == 0 {
+            return fill(&mut []);
+        }
+        // SAFETY: `addr` points to `len` f64 owned by `arr`, which outlives
+        // this call and is not touched by anyone else meanwhile; as
+        // MaybeUninit they may be uninitialised.
+        let out = unsafe { std::slice::from_raw_parts_mut(addr as *mut MaybeUninit<f64>, len) };
+        fill(out)
+    })
+    .map_err(value_error)?;
+    Ok(arr)
 }
 
 fn to_array<'py>(
@@ -140,7 +169,7 @@ impl PyTensorSpline {
         py: Python<'py>,
         params: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        rows(py, &params, &[self.inner.dim()], |p| self.inner.evaluate(p))
+        rows(py, &params, &[self.inner.dim()], |p, o| self.inner.evaluate_into(p, o))
     }
 
     /// The mixed derivative `deriv` at `params` (N, ndir): an array (N, dim).
@@ -150,8 +179,8 @@ impl PyTensorSpline {
         params: PyReadonlyArrayDyn<'py, f64>,
         deriv: Vec<i64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        rows(py, &params, &[self.inner.dim()], |p| {
-            self.inner.derivative(p, &deriv)
+        rows(py, &params, &[self.inner.dim()], |p, o| {
+            self.inner.derivative_into(p, &deriv, o)
         })
     }
 
@@ -161,8 +190,8 @@ impl PyTensorSpline {
         py: Python<'py>,
         params: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        rows(py, &params, &[self.inner.dim(), self.inner.ndir()], |p| {
-            self.inner.jacobian(p)
+        rows(py, &params, &[self.inner.dim(), self.inner.ndir()], |p, o| {
+            self.inner.jacobian_into(p, o)
         })
     }
 
@@ -183,10 +212,9 @@ impl PyTensorSpline {
             .collect::<PyResult<Vec<&[f64]>>>()?;
         let mut shape: Vec<usize> = slices.iter().map(|s| s.len()).collect();
         shape.push(self.inner.dim());
-        let out = py
-            .detach(|| self.inner.evaluate_grid(&slices, deriv.as_deref()))
-            .map_err(value_error)?;
-        to_array(py, out, shape)
+        fill_new(py, shape, |o| {
+            self.inner.evaluate_grid_into(&slices, deriv.as_deref(), o)
+        })
     }
 
     fn refine(&self, py: Python<'_>, direction: i64, values: Vec<f64>) -> PyResult<Self> {
@@ -257,7 +285,13 @@ impl PyTensorSpline {
         py: Python<'py>,
         params: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        rows(py, &params, &[], |p| self.inner.jacobian_determinant(p))
+        rows(py, &params, &[], |p, o| {
+            let v = self.inner.jacobian_determinant(p)?;
+            for (d, x) in o.iter_mut().zip(v) {
+                d.write(x);
+            }
+            Ok(())
+        })
     }
     #[allow(clippy::type_complexity)]
     fn cell_jacobians(
