@@ -47,6 +47,13 @@ pub struct Direction {
     cells: Vec<u32>,
     /// Cells per unit parameter.
     cell_scale: f64,
+    /// Domain ends and the span of the right end (the last non-empty one).
+    lo: f64,
+    hi: f64,
+    last_span: usize,
+    /// For degrees below [`kernels::MAXK`]: the non-zero basis functions of
+    /// each span in power form about the span's nearer end (see [`power_form`]).
+    pub(crate) poly: kernels::PowerForm,
 }
 
 impl Direction {
@@ -67,6 +74,8 @@ impl Direction {
                 .min(n_net - 1) as u32
             })
             .collect();
+        let last_span = find_span(&knots, n_net, degree, hi);
+        let poly = kernels::PowerForm::new(&knots, n_net, degree);
         Self {
             degree,
             knots,
@@ -75,6 +84,10 @@ impl Direction {
             inv,
             cells,
             cell_scale,
+            lo,
+            hi,
+            last_span,
+            poly,
         }
     }
     pub(crate) fn trivial() -> Self {
@@ -112,12 +125,11 @@ impl Direction {
     pub(crate) fn span(&self, t: f64) -> usize {
         // the lookup cell gives a span at or below the answer; walk up from it.
         // Same result as `find_span` (checked by the tests on random knots).
-        let n = self.n_net();
-        let (lo, hi) = (self.knots[self.degree], self.knots[n]);
-        if !(t < hi) {
-            return find_span(&self.knots, n, self.degree, t);
+        if !(t < self.hi) {
+            return self.last_span;
         }
-        let c = ((t - lo) * self.cell_scale) as usize;
+        let n = self.knots.len() - self.degree - 1;
+        let c = ((t - self.lo) * self.cell_scale) as usize;
         let mut s = self.cells[c.min(self.cells.len() - 1)] as usize;
         // the cell boundary may round above t: step back if needed
         while s > self.degree && self.knots[s] > t {
@@ -534,7 +546,21 @@ impl TensorSpline {
         for (d, dir) in self.directions().iter().enumerate() {
             domains[d] = dir.domain();
         }
-        for (row, t) in params.chunks_exact(nd).enumerate() {
+        // in parallel and without branches per value, then the first failing
+        // chunk is searched again for the message
+        let inside = |c: &[f64]| {
+            c.chunks_exact(nd).fold(true, |ok, t| {
+                t.iter()
+                    .zip(&domains)
+                    .fold(ok, |ok, (&x, &(lo, hi))| ok & (lo <= x) & (x <= hi))
+            })
+        };
+        let Some(first) = params.par_chunks(CHUNK * nd).position_first(|c| !inside(c)) else {
+            return Ok(());
+        };
+        let start = first * CHUNK;
+        for (row, t) in params[start * nd..].chunks_exact(nd).enumerate() {
+            let row = start + row;
             for (d, &x) in t.iter().enumerate() {
                 let (lo, hi) = domains[d];
                 if !(lo <= x && x <= hi) {

@@ -25,6 +25,7 @@
 use std::mem::MaybeUninit;
 
 use super::{BasisMatrix, Direction, TensorSpline};
+use crate::basis::{ders_basis_funs, BasisScratch};
 
 /// One output value of an evaluation: an `f64`, or a `MaybeUninit<f64>` of
 /// memory not yet initialised. Kernels only ever write their outputs.
@@ -76,6 +77,80 @@ pub(crate) fn fma(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// The non-zero basis functions of every span of a direction of degree
+/// below [`MAXK`], in power form: for span `s` and end `e` (0: about
+/// `knots[s]`, 1: about `knots[s + 1]`), `coef[m][i]` is the coefficient of
+/// `x^m` in `N_{s-p+i}(knots[s + e] + x)`, zero-padded to `MAXK x MAXK`
+/// (the Taylor coefficients `N^(m) / m!` at that end, from Piegl & Tiller A2.3).
+///
+/// A point uses the expansion about the nearer end of its span, so `|x|` is
+/// at most half the span and, at a knot, `x = 0` and the values are exactly
+/// those of the recurrence there (a clamped end interpolates exactly).
+/// Evaluating all `MAXK` functions is then `MAXK - 1` fused multiply-adds of
+/// one SIMD vector (Horner), with no division and no data-dependent branch,
+/// instead of the `O(p^2)` recurrence.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct PowerForm {
+    coef: Vec<f64>,
+    origin: Vec<f64>,
+    mid: Vec<f64>,
+}
+
+impl PowerForm {
+    /// The table for `n` control points of degree `p` (empty for `p >= MAXK`).
+    pub(super) fn new(knots: &[f64], n: usize, p: usize) -> Self {
+        if p >= MAXK {
+            return Self::default();
+        }
+        let spans = n - p;
+        let mut coef = vec![0.0; spans * 2 * MAXK * MAXK];
+        let mut origin = vec![0.0; spans * 2];
+        let mut mid = vec![f64::INFINITY; spans];
+        let mut scratch = BasisScratch::new(p);
+        let mut ders = vec![0.0; (p + 1) * (p + 1)];
+        for k in 0..spans {
+            let span = k + p;
+            let (a, b) = (knots[span], knots[span + 1]);
+            if !(a < b) {
+                continue; // an empty span is never the span of a parameter
+            }
+            mid[k] = a + 0.5 * (b - a);
+            for (e, t0) in [a, b].into_iter().enumerate() {
+                origin[2 * k + e] = t0;
+                ders_basis_funs(knots, span, p, t0, p, &mut scratch, &mut ders);
+                let c = &mut coef[(2 * k + e) * MAXK * MAXK..(2 * k + e + 1) * MAXK * MAXK];
+                let mut factorial = 1.0;
+                for m in 0..=p {
+                    if m > 0 {
+                        factorial *= m as f64;
+                    }
+                    for i in 0..=p {
+                        c[m * MAXK + i] = ders[m * (p + 1) + i] / factorial;
+                    }
+                }
+            }
+        }
+        Self { coef, origin, mid }
+    }
+
+    /// The `MAXK` basis values (zeros after the `p + 1` non-zero ones) of
+    /// span `k` (counted from the first, `span - p`) at `t`.
+    #[inline(always)]
+    fn eval(&self, k: usize, t: f64) -> [f64; MAXK] {
+        let e = 2 * k + usize::from(t > self.mid[k]);
+        let x = t - self.origin[e];
+        let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
+        let mut b = [0.0; MAXK];
+        b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
+        for m in (0..MAXK - 1).rev() {
+            for i in 0..MAXK {
+                b[i] = fma(b[i], x, c[m * MAXK + i]);
+            }
+        }
+        b
+    }
+}
+
 /// The `K = degree + 1` non-zero basis values on `span` at `t`: Piegl &
 /// Tiller A2.2 with the reciprocal knot differences `inv` precomputed (see
 /// `Direction::inv_row`), unrolled for the fixed `K`.
@@ -108,27 +183,12 @@ fn basis_const<const K: usize>(knots: &[f64], span: usize, t: f64, inv: &[f64]) 
     n
 }
 
-/// The first non-zero basis index and the `degree + 1 <= MAXK` non-zero
-/// basis values of `dir` at `t` (zeros after them).
+/// The first non-zero basis index and the `MAXK` basis values of `dir` at
+/// `t` (its degree below `MAXK`; zeros after the `degree + 1` non-zero ones).
 #[inline(always)]
 fn basis_upto4(dir: &Direction, t: f64) -> (usize, [f64; MAXK]) {
-    let mut out = [0.0; MAXK];
-    let span = dir.span(t);
-    let inv = dir.inv_row(span);
-    match dir.degree {
-        0 => out[0] = 1.0,
-        1 => out[..2].copy_from_slice(&basis_const::<2>(&dir.knots, span, t, inv)),
-        2 => out[..3].copy_from_slice(&basis_const::<3>(&dir.knots, span, t, inv)),
-        _ => out = basis_const::<4>(&dir.knots, span, t, inv),
-    }
-    (span - dir.degree, out)
-}
-
-/// The `KW` basis values in w, from the recurrence of exactly that size.
-#[inline(always)]
-fn basis_w<const KW: usize>(dir: &Direction, t: f64) -> (usize, [f64; KW]) {
-    let span = dir.span(t);
-    (span + 1 - KW, basis_const::<KW>(&dir.knots, span, t, dir.inv_row(span)))
+    let k = dir.span(t) - dir.degree;
+    (k, dir.poly.eval(k, t))
 }
 
 /// Whether [`value_rows`] serves this spline.
@@ -180,18 +240,79 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
     let nij = ku * kv;
     let last = offs[nij - 1] + KW * C;
     let net = &s.net[..];
-    for (row, (t, dst)) in p.chunks_exact(nd).zip(o.chunks_exact_mut(dim)).enumerate() {
-        let t3 = s.row3(t);
-        let (fu, nu) = basis_upto4(du, t3[0]);
-        let (fv, nv) = if nd > 1 { basis_upto4(dv, t3[1]) } else { (0, [1.0, 0.0, 0.0, 0.0]) };
-        let (fw, nw) = if nd > 2 { basis_w::<KW>(dw, t3[2]) } else { (0, [1.0; KW]) };
+    // Points go in batches: first the spans and basis values of the whole
+    // batch, one direction at a time (short independent iterations that the
+    // CPU overlaps), then the contractions.
+    let mut bases = [0usize; BATCH];
+    let mut nb = [[[1.0, 0.0, 0.0, 0.0]; BATCH]; 3];
+    for (bi, (pb, ob)) in p.chunks(BATCH * nd).zip(o.chunks_mut(BATCH * dim)).enumerate() {
+        let m = pb.len() / nd;
+        bases[..m].fill(0);
+        for (d, (dir, step)) in [(du, su), (dv, sv), (dw, C)].into_iter().enumerate().take(nd) {
+            let ts = pb.chunks_exact(nd).map(|t| t[d]);
+            match dir.degree {
+                0 => {
+                    for (q, t) in ts.enumerate() {
+                        bases[q] += dir.span(t) * step;
+                    }
+                }
+                1 => {
+                    for (q, t) in ts.enumerate() {
+                        let span = dir.span(t);
+                        let b = basis_const::<2>(&dir.knots, span, t, dir.inv_row(span));
+                        nb[d][q] = [b[0], b[1], 0.0, 0.0];
+                        bases[q] += (span - 1) * step;
+                    }
+                }
+                _ => {
+                    for (q, t) in ts.enumerate() {
+                        let (k, b) = basis_upto4(dir, t);
+                        nb[d][q] = b;
+                        bases[q] += k * step;
+                    }
+                }
+            }
+        }
+        if let Some(q) = contract_batch::<C, KW, T>(
+            net, &bases[..m], &nb, &offs[..nij], last, ku, kv, rational, dim, ob,
+        ) {
+            return Some(bi * BATCH + q);
+        }
+    }
+    None
+}
+
+/// Points per batch of [`rows_ck`].
+const BATCH: usize = 32;
+
+/// The contractions of one batch: point `q` has its first touched control
+/// point at `bases[q]` and basis values `nb[d][q]`; writes `dim` values per
+/// point and returns the first point that is not finite.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn contract_batch<const C: usize, const KW: usize, T: Slot>(
+    net: &[f64],
+    bases: &[usize],
+    nb: &[[[f64; MAXK]; BATCH]; 3],
+    offs: &[usize],
+    last: usize,
+    ku: usize,
+    kv: usize,
+    rational: bool,
+    dim: usize,
+    o: &mut [T],
+) -> Option<usize> {
+    let nij = offs.len();
+    for (row, (&base, dst)) in bases.iter().zip(o.chunks_exact_mut(dim)).enumerate() {
+        let (nu, nv) = (&nb[0][row], &nb[1][row]);
+        let mut nw = [0.0; KW];
+        nw.copy_from_slice(&nb[2][row][..KW]);
         let mut nuv = [0.0; MAXK * MAXK];
         for i in 0..ku {
             for j in 0..kv {
                 nuv[i * kv + j] = nu[i] * nv[j];
             }
         }
-        let base = fu * su + fv * sv + fw * C;
         let block = &net[base..base + last];
         // each (i, j) row: its w-run contracted with nw, then added with
         // weight nu[i] nv[j] into one of four accumulators (four independent
@@ -367,4 +488,52 @@ fn grid_w_c<const C: usize, T: Slot>(
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::knots::{find_span, validate};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The power form gives the basis values of the recurrence (A2.3) to
+        /// a few ulps inside spans, exactly at every knot, and zeros after
+        /// the `p + 1` non-zero values; for knots with repeats and unequal spans.
+        #[test]
+        fn power_form_equals_the_recurrence(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..MAXK, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
+            let mut knots = vec![0.0; p + 1];
+            let mut x = 0.0;
+            for g in &gaps {
+                x += f64::from(*g) * 0.37;
+                knots.push(x);
+            }
+            let top = x + 1.0;
+            knots.extend(std::iter::repeat_n(top, p + 1));
+            let n = knots.len() - p - 1;
+            prop_assume!(n > p && validate("", &knots, n, p).is_ok());
+            let d = Direction::new(p, knots.clone(), n, false);
+            let (lo, hi) = d.domain();
+            let mut ts: Vec<f64> = fr.iter().map(|f| lo + f * (hi - lo)).collect();
+            let at_knots: Vec<f64> = knots.iter().copied().filter(|&k| lo <= k && k <= hi).collect();
+            ts.extend(&at_knots);
+            let mut s = BasisScratch::new(p);
+            let mut want = vec![0.0; p + 1];
+            for t in ts {
+                let span = find_span(&knots, n, p, t);
+                ders_basis_funs(&knots, span, p, t, 0, &mut s, &mut want);
+                let (k, got) = basis_upto4(&d, t);
+                prop_assert_eq!(k, span - p);
+                let exact = at_knots.contains(&t);
+                for i in 0..MAXK {
+                    let w = if i <= p { want[i] } else { 0.0 };
+                    if exact || i > p {
+                        prop_assert_eq!(got[i].to_bits(), w.to_bits(), "t = {} (a knot), i = {}", t, i);
+                    } else {
+                        prop_assert!((got[i] - w).abs() <= 8.0 * f64::EPSILON, "t = {}: {} vs {}", t, got[i], w);
+                    }
+                }
+            }
+        }
+    }
 }
