@@ -27,13 +27,14 @@ fn main() {
         let c = solid(n, p, rat);
         let mut best = f64::MAX;
         let mut ts = vec![];
+        let mut out = vec![0.0; m * m * m * 3];
         for _ in 0..reps {
             let a = Instant::now();
-            let out = c.evaluate_grid(&[&g, &g, &g], None).unwrap();
+            c.evaluate_grid_into(&[&g, &g, &g], None, &mut out).unwrap();
             let e = a.elapsed().as_secs_f64() * 1e3;
             ts.push(e);
             best = best.min(e);
-            std::hint::black_box(out);
+            std::hint::black_box(&out);
         }
         ts.sort_by(|a, b| a.partial_cmp(b).unwrap());
         println!("n={n} p={p} rational={rat}: grid median {:.2} ms best {best:.2} ms", ts[ts.len() / 2]);

@@ -1218,8 +1218,8 @@ impl TensorSpline {
             .map_init(
                 || {
                     (
-                        vec![0.0; n2 * n3 * c], // t1: net contracted along u
-                        vec![0.0; mv * n3 * c], // t2: then along v
+                        Vec::with_capacity(n2 * n3 * c), // t1: net contracted along u
+                        Vec::with_capacity(mv * n3 * c), // t2: then along v
                         vec![0.0; hom_len],     // hom: then along w, per multi-index
                         vec![0.0; nset * c],
                         vec![0.0; nset * dim],
@@ -1231,11 +1231,13 @@ impl TensorSpline {
                     for (mi, m) in set.indices.iter().enumerate() {
                         // u: t1[j, k, :] = sum_i Bu[a, i] P[su - p + i, j, k, :]
                         let bu = mats[0].row(a, m[0]);
-                        t1.fill(0.0);
-                        for (i, &b) in bu.iter().enumerate() {
-                            let slab = &self.net
-                                [(su - p + i) * n2 * n3 * c..(su - p + i + 1) * n2 * n3 * c];
-                            for (x, &y) in t1.iter_mut().zip(slab) {
+                        let slab = |i: usize| {
+                            &self.net[(su - p + i) * n2 * n3 * c..(su - p + i + 1) * n2 * n3 * c]
+                        };
+                        t1.clear();
+                        t1.extend(slab(0).iter().map(|&y| bu[0] * y));
+                        for (i, &b) in bu.iter().enumerate().skip(1) {
+                            for (x, &y) in t1.iter_mut().zip(slab(i)) {
                                 *x = fma(b, y, *x);
                             }
                         }
@@ -1243,11 +1245,14 @@ impl TensorSpline {
                         for bi in 0..mv {
                             let sv = mats[1].spans[bi];
                             let bv = mats[1].row(bi, m[1]);
+                            if bi == 0 {
+                                t2.clear();
+                            }
+                            let src = |j: usize| &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
+                            t2.extend(src(0).iter().map(|&y| bv[0] * y));
                             let dst = &mut t2[bi * n3 * c..(bi + 1) * n3 * c];
-                            dst.fill(0.0);
-                            for (j, &b) in bv.iter().enumerate() {
-                                let src = &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
-                                for (x, &y) in dst.iter_mut().zip(src) {
+                            for (j, &b) in bv.iter().enumerate().skip(1) {
+                                for (x, &y) in dst.iter_mut().zip(src(j)) {
                                     *x = fma(b, y, *x);
                                 }
                             }

@@ -386,105 +386,119 @@ pub(super) fn grid_w<T: Slot>(
     o: &mut [T],
 ) -> Option<usize> {
     macro_rules! go {
-        ($c:literal) => {
+        ($c:literal, $r:literal) => {
             match r {
-                0 => grid_w_ck::<$c, 1, T>(t2, bw, order, mv, n3, rational, o),
-                1 => grid_w_ck::<$c, 2, T>(t2, bw, order, mv, n3, rational, o),
-                2 => grid_w_ck::<$c, 3, T>(t2, bw, order, mv, n3, rational, o),
-                3 => grid_w_ck::<$c, 4, T>(t2, bw, order, mv, n3, rational, o),
-                _ => grid_w_c::<$c, T>(t2, bw, order, mv, n3, r, rational, o),
+                0 => grid_w_ck::<$c, 1, $r, T>(t2, bw, order, mv, n3, r, o),
+                1 => grid_w_ck::<$c, 2, $r, T>(t2, bw, order, mv, n3, r, o),
+                2 => grid_w_ck::<$c, 3, $r, T>(t2, bw, order, mv, n3, r, o),
+                3 => grid_w_ck::<$c, 4, $r, T>(t2, bw, order, mv, n3, r, o),
+                // any other width: the same loop with a run-time bound
+                _ => grid_w_ck::<$c, 0, $r, T>(t2, bw, order, mv, n3, r, o),
             }
         };
     }
-    match c {
-        1 => go!(1),
-        2 => go!(2),
-        3 => go!(3),
-        _ => go!(4),
+    match (c, rational) {
+        (1, _) => go!(1, false),
+        (2, false) => go!(2, false),
+        (3, false) => go!(3, false),
+        (4, false) => go!(4, false),
+        (2, true) => go!(2, true),
+        (3, true) => go!(3, true),
+        _ => go!(4, true),
     }
 }
 
-/// Writes one grid point (divided by its weight when rational); whether it is finite.
+/// The point from its homogeneous sums: divided by the weight (last lane,
+/// which becomes 1) when `R`, else as it is.
 #[inline(always)]
-fn finish_point<const C: usize, T: Slot>(acc: &[f64; C], rational: bool, dst: &mut [T]) -> bool {
-    let mut finite = true;
-    if rational {
+fn project<const C: usize, const R: bool>(acc: [f64; C]) -> [f64; C] {
+    if R {
         let inv = 1.0 / acc[C - 1];
-        for x in 0..C - 1 {
-            let v = acc[x] * inv;
-            finite &= v.is_finite();
-            dst[x].set(v);
+        acc.map(|a| a * inv)
+    } else {
+        acc
+    }
+}
+
+/// One point of the w stage: `sum_k Bw[g, k] row[first + k]`, projected.
+#[inline(always)]
+fn w_point<const C: usize, const KW: usize, const R: bool>(
+    row: &[f64],
+    bw: &BasisMatrix,
+    g: usize,
+    order: usize,
+    width: usize,
+) -> [f64; C] {
+    project::<C, R>(w_sum::<C, KW>(row, bw, g, order, width))
+}
+
+/// The homogeneous sums of one point of the w stage.
+#[inline(always)]
+fn w_sum<const C: usize, const KW: usize>(
+    row: &[f64],
+    bw: &BasisMatrix,
+    g: usize,
+    order: usize,
+    width: usize,
+) -> [f64; C] {
+    let first = bw.spans[g] + 1 - width;
+    let b = bw.row(g, order);
+    let src = &row[first * C..(first + width) * C];
+    let mut acc = [0.0; C];
+    if KW == 0 {
+        for (x, &bk) in src.chunks_exact(C).zip(b) {
+            for c in 0..C {
+                acc[c] = fma(bk, x[c], acc[c]);
+            }
         }
     } else {
-        for x in 0..C {
-            finite &= acc[x].is_finite();
-            dst[x].set(acc[x]);
-        }
-    }
-    finite
-}
-
-fn grid_w_ck<const C: usize, const KW: usize, T: Slot>(
-    t2: &[f64],
-    bw: &BasisMatrix,
-    order: usize,
-    mv: usize,
-    n3: usize,
-    rational: bool,
-    o: &mut [T],
-) -> Option<usize> {
-    let mw = bw.spans.len();
-    let dim = if rational { C - 1 } else { C };
-    for bi in 0..mv {
-        let row = &t2[bi * n3 * C..(bi + 1) * n3 * C];
-        let out_row = &mut o[bi * mw * dim..(bi + 1) * mw * dim];
-        for (g, dst) in out_row.chunks_exact_mut(dim).enumerate() {
-            let first = bw.spans[g] + 1 - KW;
-            let b = bw.row(g, order);
-            let src = &row[first * C..first * C + KW * C];
-            let mut acc = [0.0; C];
-            for k in 0..KW {
-                for c in 0..C {
-                    acc[c] = fma(b[k], src[k * C + c], acc[c]);
-                }
-            }
-            if !finish_point::<C, T>(&acc, rational, dst) {
-                return Some(bi * mw + g);
+        for k in 0..KW {
+            for c in 0..C {
+                acc[c] = fma(b[k], src[k * C + c], acc[c]);
             }
         }
     }
-    None
+    acc
 }
 
-#[allow(clippy::too_many_arguments)]
-fn grid_w_c<const C: usize, T: Slot>(
+/// The w stage for `KW` basis functions in w (`KW = 0`: `r + 1` of them,
+/// known only at run time), polynomial or rational (`R`).
+///
+/// Finiteness is tracked without a branch per value: `v * 0` is 0 for a
+/// finite `v` and NaN otherwise, summed per lane over a row; only a row whose
+/// sum is not 0 is searched again (the output is write-only) for its first
+/// bad point.
+fn grid_w_ck<const C: usize, const KW: usize, const R: bool, T: Slot>(
     t2: &[f64],
     bw: &BasisMatrix,
     order: usize,
     mv: usize,
     n3: usize,
     r: usize,
-    rational: bool,
     o: &mut [T],
 ) -> Option<usize> {
     let mw = bw.spans.len();
-    let dim = if rational { C - 1 } else { C };
+    let dim = if R { C - 1 } else { C };
+    let width = if KW == 0 { r + 1 } else { KW };
     for bi in 0..mv {
         let row = &t2[bi * n3 * C..(bi + 1) * n3 * C];
+        let point = |g: usize| w_point::<C, KW, R>(row, bw, g, order, width);
         let out_row = &mut o[bi * mw * dim..(bi + 1) * mw * dim];
+        let mut check = [0.0; C];
+        let mut put = |v: [f64; C], dst: &mut [T]| {
+            for c in 0..C {
+                check[c] = fma(v[c], 0.0, check[c]);
+            }
+            for x in 0..dim {
+                dst[x].set(v[x]);
+            }
+        };
         for (g, dst) in out_row.chunks_exact_mut(dim).enumerate() {
-            let first = bw.spans[g] - r;
-            let b = bw.row(g, order);
-            let src = &row[first * C..(first + r + 1) * C];
-            let mut acc = [0.0; C];
-            for (x, &bk) in src.chunks_exact(C).zip(b) {
-                for c in 0..C {
-                    acc[c] = fma(bk, x[c], acc[c]);
-                }
-            }
-            if !finish_point::<C, T>(&acc, rational, dst) {
-                return Some(bi * mw + g);
-            }
+            put(point(g), dst);
+        }
+        if check.iter().any(|&c| c != 0.0) {
+            let g = (0..mw).find(|&g| point(g)[..dim].iter().any(|v| !v.is_finite()));
+            return Some(bi * mw + g.unwrap_or(0));
         }
     }
     None
@@ -495,6 +509,58 @@ mod tests {
     use super::*;
     use crate::knots::{find_span, validate};
     use proptest::prelude::*;
+
+    fn solid(rational: bool, degree: i64) -> TensorSpline {
+        let n = 6;
+        let pts: Vec<f64> = (0..n * n * n * 3).map(|i| (i as f64 * 0.37).sin()).collect();
+        let w: Vec<f64> = (0..n * n * n).map(|i| 1.25 + 0.75 * (i as f64 * 0.91).sin()).collect();
+        let ws = [n, n, n];
+        TensorSpline::new(crate::SplineInput {
+            ndir: 3,
+            control_shape: &[n, n, n, 3],
+            control_points: &pts,
+            weights: if rational { Some((&ws[..], &w[..])) } else { None },
+            degree: &[Some(degree); 3],
+            knots: &[None, None, None],
+            closed: &[false; 3],
+        })
+        .unwrap()
+    }
+
+    /// A non-finite value inside the fast kernels (here planted in the net,
+    /// as extreme input could make one) is an error naming the first point
+    /// that has it, for scattered points and for grids, whichever chunk and
+    /// batch it falls in; the same as evaluating point by point.
+    #[test]
+    fn non_finite_results_are_found_where_they_are() {
+        for rational in [false, true] {
+            for degree in [1, 2, 3, 5] {
+                let mut s = solid(rational, degree);
+                let c = s.stride;
+                let at = ((4 * 6 + 3) * 6 + 5) * c; // control point (4, 3, 5)
+                s.net[at] = f64::INFINITY;
+                let g: Vec<f64> = (0..37).map(|i| f64::from(i) / 36.0).collect();
+                let rows: Vec<f64> = (0..5000)
+                    .flat_map(|i| [0.9 - f64::from(i) * 1.7e-4, (f64::from(i) * 0.618).fract(), (f64::from(i) * 0.414).fract()])
+                    .collect();
+                let first = rows
+                    .chunks(3)
+                    .position(|t| s.evaluate(t).is_err())
+                    .expect("some point sees the planted value");
+                let err = s.evaluate(&rows).unwrap_err().to_string();
+                assert!(err.contains(&format!("at params[{first}]")), "{err}, want row {first}");
+                let grid_first = (0..g.len() * g.len() * g.len())
+                    .find(|&k| {
+                        let t = [g[k / (37 * 37)], g[k / 37 % 37], g[k % 37]];
+                        s.evaluate(&t).is_err()
+                    })
+                    .expect("some grid point sees the planted value");
+                let (a, b, w) = (grid_first / (37 * 37), grid_first / 37 % 37, grid_first % 37);
+                let err = s.evaluate_grid(&[&g, &g, &g], None).unwrap_err().to_string();
+                assert!(err.contains(&format!("at u[{a}], v[{b}], w[{w}]")), "{err}, want {a} {b} {w}");
+            }
+        }
+    }
 
     proptest! {
         /// The power form gives the basis values of the recurrence (A2.3) to
