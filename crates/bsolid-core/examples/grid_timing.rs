@@ -4,14 +4,22 @@ use bsolid_core::{SplineInput, TensorSpline};
 use std::time::Instant;
 
 fn solid(n: usize, degree: i64, rational: bool) -> TensorSpline {
-    let pts: Vec<f64> = (0..n * n * n * 3).map(|i| (i as f64 * 0.37).sin()).collect();
-    let w: Vec<f64> = (0..n * n * n).map(|i| 1.25 + 0.75 * (i as f64 * 0.91).sin()).collect();
+    let pts: Vec<f64> = (0..n * n * n * 3)
+        .map(|i| (i as f64 * 0.37).sin())
+        .collect();
+    let w: Vec<f64> = (0..n * n * n)
+        .map(|i| 1.25 + 0.75 * (i as f64 * 0.91).sin())
+        .collect();
     let ws = [n, n, n];
     TensorSpline::new(SplineInput {
         ndir: 3,
         control_shape: &[n, n, n, 3],
         control_points: &pts,
-        weights: if rational { Some((&ws[..], &w[..])) } else { None },
+        weights: if rational {
+            Some((&ws[..], &w[..]))
+        } else {
+            None
+        },
         degree: &[Some(degree); 3],
         knots: &[None, None, None],
         closed: &[false; 3],
@@ -22,7 +30,10 @@ fn solid(n: usize, degree: i64, rational: bool) -> TensorSpline {
 fn main() {
     let m = 100;
     let g: Vec<f64> = (0..m).map(|i| i as f64 / (m - 1) as f64).collect();
-    let reps = std::env::var("REPS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let reps = std::env::var("REPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
     for (n, p, rat) in [(20, 3, true), (5, 2, false)] {
         let c = solid(n, p, rat);
         let mut best = f64::MAX;
@@ -37,13 +48,18 @@ fn main() {
             std::hint::black_box(&out);
         }
         ts.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        println!("n={n} p={p} rational={rat}: grid median {:.2} ms best {best:.2} ms", ts[ts.len() / 2]);
+        println!(
+            "n={n} p={p} rational={rat}: grid median {:.2} ms best {best:.2} ms",
+            ts[ts.len() / 2]
+        );
     }
     let mut ts = vec![];
     for _ in 0..reps {
         let a = Instant::now();
         let mut v = vec![0.0f64; 3_000_000];
-        for (i, x) in v.iter_mut().enumerate() { *x = i as f64; }
+        for (i, x) in v.iter_mut().enumerate() {
+            *x = i as f64;
+        }
         std::hint::black_box(&v);
         ts.push(a.elapsed().as_secs_f64() * 1e3);
     }

@@ -14,8 +14,8 @@
 use rayon::prelude::*;
 
 mod kernels;
-pub use kernels::Slot;
 use kernels::fma;
+pub use kernels::Slot;
 
 use crate::basis::{basis_funs_inv, ders_basis_funs, BasisScratch};
 use crate::error::{check_finite, fmt_shape, index_of, Error, Result};
@@ -637,7 +637,9 @@ impl TensorSpline {
     /// # Errors
     /// A parameter that is not finite or outside its direction's domain.
     pub fn evaluate(&self, params: &[f64]) -> Result<Vec<f64>> {
-        filled(self.dim * (params.len() / self.ndir), |o| self.evaluate_into(params, o))
+        filled(self.dim * (params.len() / self.ndir), |o| {
+            self.evaluate_into(params, o)
+        })
     }
 
     /// [`Self::evaluate`] into `out` (`dim` values per row of `params`): a
@@ -650,7 +652,12 @@ impl TensorSpline {
     pub fn evaluate_into<T: Slot>(&self, params: &[f64], out: &mut [T]) -> Result<()> {
         self.check_params(params)?;
         self.check_out(out, params.len() / self.ndir * self.dim)?;
-        self.scattered(params, &DerivSet::value(self.is_rational()), "evaluate", out)
+        self.scattered(
+            params,
+            &DerivSet::value(self.is_rational()),
+            "evaluate",
+            out,
+        )
     }
 
     /// The mixed partial derivative `d^(a+b+c) r / du^a dv^b dw^c` at each row of
@@ -753,7 +760,10 @@ impl TensorSpline {
                 self.check_param(d, t, PARAM_NAMES[d], &format!("{}[{k}]", PARAM_NAMES[d]))?;
             }
         }
-        self.check_out(out, grids.iter().map(|g| g.len()).product::<usize>() * self.dim)?;
+        self.check_out(
+            out,
+            grids.iter().map(|g| g.len()).product::<usize>() * self.dim,
+        )?;
         let set = if m == [0; 3] {
             DerivSet::value(self.is_rational())
         } else {
@@ -804,7 +814,8 @@ impl TensorSpline {
         let value = set.indices.len() == 1 && set.indices[0] == [0, 0, 0];
         let fixed = value && kernels::fits(self);
         let value = value && self.dirs.iter().all(|d| d.degree < MAXP);
-        let jac = set.component_major && self.stride <= 4 && self.dirs.iter().all(|d| d.degree < MAXP);
+        let jac =
+            set.component_major && self.stride <= 4 && self.dirs.iter().all(|d| d.degree < MAXP);
         let bad = out
             .par_chunks_mut(CHUNK * per_point)
             .zip(params.par_chunks(CHUNK * nd))
@@ -1220,7 +1231,7 @@ impl TensorSpline {
                     (
                         Vec::with_capacity(n2 * n3 * c), // t1: net contracted along u
                         Vec::with_capacity(mv * n3 * c), // t2: then along v
-                        vec![0.0; hom_len],     // hom: then along w, per multi-index
+                        vec![0.0; hom_len],              // hom: then along w, per multi-index
                         vec![0.0; nset * c],
                         vec![0.0; nset * dim],
                         vec![0.0; if fused { 0 } else { mv * mw * per_point }],
@@ -1248,7 +1259,8 @@ impl TensorSpline {
                             if bi == 0 {
                                 t2.clear();
                             }
-                            let src = |j: usize| &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
+                            let src =
+                                |j: usize| &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
                             t2.extend(src(0).iter().map(|&y| bv[0] * y));
                             let dst = &mut t2[bi * n3 * c..(bi + 1) * n3 * c];
                             for (j, &b) in bv.iter().enumerate().skip(1) {
@@ -1260,8 +1272,10 @@ impl TensorSpline {
                         // w: hom[mi, b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]
                         if fused {
                             // one multi-index, one output: contract and finish straight into `o`
-                            return kernels::grid_w(c, t2, &mats[2], m[2], mv, n3, r, rational, out)
-                                .map(|k| (a, k));
+                            return kernels::grid_w(
+                                c, t2, &mats[2], m[2], mv, n3, r, rational, out,
+                            )
+                            .map(|k| (a, k));
                         }
                         for bi in 0..mv {
                             for g in 0..mw {

@@ -8,9 +8,9 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
-use std::mem::MaybeUninit;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::mem::MaybeUninit;
 
 fn value_error(e: Error) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -169,7 +169,9 @@ impl PyTensorSpline {
         py: Python<'py>,
         params: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        rows(py, &params, &[self.inner.dim()], |p, o| self.inner.evaluate_into(p, o))
+        rows(py, &params, &[self.inner.dim()], |p, o| {
+            self.inner.evaluate_into(p, o)
+        })
     }
 
     /// The mixed derivative `deriv` at `params` (N, ndir): an array (N, dim).
@@ -190,9 +192,12 @@ impl PyTensorSpline {
         py: Python<'py>,
         params: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        rows(py, &params, &[self.inner.dim(), self.inner.ndir()], |p, o| {
-            self.inner.jacobian_into(p, o)
-        })
+        rows(
+            py,
+            &params,
+            &[self.inner.dim(), self.inner.ndir()],
+            |p, o| self.inner.jacobian_into(p, o),
+        )
     }
 
     /// Points (or a derivative) on a tensor grid: an array (len(g0), ..., dim).

@@ -245,10 +245,18 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
     // CPU overlaps), then the contractions.
     let mut bases = [0usize; BATCH];
     let mut nb = [[[1.0, 0.0, 0.0, 0.0]; BATCH]; 3];
-    for (bi, (pb, ob)) in p.chunks(BATCH * nd).zip(o.chunks_mut(BATCH * dim)).enumerate() {
+    for (bi, (pb, ob)) in p
+        .chunks(BATCH * nd)
+        .zip(o.chunks_mut(BATCH * dim))
+        .enumerate()
+    {
         let m = pb.len() / nd;
         bases[..m].fill(0);
-        for (d, (dir, step)) in [(du, su), (dv, sv), (dw, C)].into_iter().enumerate().take(nd) {
+        for (d, (dir, step)) in [(du, su), (dv, sv), (dw, C)]
+            .into_iter()
+            .enumerate()
+            .take(nd)
+        {
             let ts = pb.chunks_exact(nd).map(|t| t[d]);
             match dir.degree {
                 0 => {
@@ -274,7 +282,16 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
             }
         }
         if let Some(q) = contract_batch::<C, KW, T>(
-            net, &bases[..m], &nb, &offs[..nij], last, ku, kv, rational, dim, ob,
+            net,
+            &bases[..m],
+            &nb,
+            &offs[..nij],
+            last,
+            ku,
+            kv,
+            rational,
+            dim,
+            ob,
         ) {
             return Some(bi * BATCH + q);
         }
@@ -512,14 +529,22 @@ mod tests {
 
     fn solid(rational: bool, degree: i64) -> TensorSpline {
         let n = 6;
-        let pts: Vec<f64> = (0..n * n * n * 3).map(|i| (i as f64 * 0.37).sin()).collect();
-        let w: Vec<f64> = (0..n * n * n).map(|i| 1.25 + 0.75 * (i as f64 * 0.91).sin()).collect();
+        let pts: Vec<f64> = (0..n * n * n * 3)
+            .map(|i| (i as f64 * 0.37).sin())
+            .collect();
+        let w: Vec<f64> = (0..n * n * n)
+            .map(|i| 1.25 + 0.75 * (i as f64 * 0.91).sin())
+            .collect();
         let ws = [n, n, n];
         TensorSpline::new(crate::SplineInput {
             ndir: 3,
             control_shape: &[n, n, n, 3],
             control_points: &pts,
-            weights: if rational { Some((&ws[..], &w[..])) } else { None },
+            weights: if rational {
+                Some((&ws[..], &w[..]))
+            } else {
+                None
+            },
             degree: &[Some(degree); 3],
             knots: &[None, None, None],
             closed: &[false; 3],
@@ -541,23 +566,42 @@ mod tests {
                 s.net[at] = f64::INFINITY;
                 let g: Vec<f64> = (0..37).map(|i| f64::from(i) / 36.0).collect();
                 let rows: Vec<f64> = (0..5000)
-                    .flat_map(|i| [0.9 - f64::from(i) * 1.7e-4, (f64::from(i) * 0.618).fract(), (f64::from(i) * 0.414).fract()])
+                    .flat_map(|i| {
+                        [
+                            0.9 - f64::from(i) * 1.7e-4,
+                            (f64::from(i) * 0.618).fract(),
+                            (f64::from(i) * 0.414).fract(),
+                        ]
+                    })
                     .collect();
                 let first = rows
                     .chunks(3)
                     .position(|t| s.evaluate(t).is_err())
                     .expect("some point sees the planted value");
                 let err = s.evaluate(&rows).unwrap_err().to_string();
-                assert!(err.contains(&format!("at params[{first}]")), "{err}, want row {first}");
+                assert!(
+                    err.contains(&format!("at params[{first}]")),
+                    "{err}, want row {first}"
+                );
                 let grid_first = (0..g.len() * g.len() * g.len())
                     .find(|&k| {
                         let t = [g[k / (37 * 37)], g[k / 37 % 37], g[k % 37]];
                         s.evaluate(&t).is_err()
                     })
                     .expect("some grid point sees the planted value");
-                let (a, b, w) = (grid_first / (37 * 37), grid_first / 37 % 37, grid_first % 37);
-                let err = s.evaluate_grid(&[&g, &g, &g], None).unwrap_err().to_string();
-                assert!(err.contains(&format!("at u[{a}], v[{b}], w[{w}]")), "{err}, want {a} {b} {w}");
+                let (a, b, w) = (
+                    grid_first / (37 * 37),
+                    grid_first / 37 % 37,
+                    grid_first % 37,
+                );
+                let err = s
+                    .evaluate_grid(&[&g, &g, &g], None)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    err.contains(&format!("at u[{a}], v[{b}], w[{w}]")),
+                    "{err}, want {a} {b} {w}"
+                );
             }
         }
     }
