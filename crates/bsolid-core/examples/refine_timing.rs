@@ -22,7 +22,11 @@ fn main() {
     })
     .unwrap();
     let new: Vec<f64> = (0..10).map(|i| 0.05 + 0.09 * i as f64).collect();
-    for _ in 0..3 {
+    let reps: usize = std::env::var("REPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    for _ in 0..reps {
         let a = Instant::now();
         let mut r = s.clone();
         for d in 0..3 {

@@ -94,13 +94,21 @@ impl TensorSpline {
             for j in 0..user[1] {
                 // the w-run of the user's points is contiguous in the net
                 let start = (i * shape[1] + j) * shape[2] * c;
-                for q in net[start..start + user[2] * c].chunks_exact(c) {
-                    if rational {
-                        let h = q[dim];
-                        cp.extend(q[..dim].iter().map(|&x| x / h));
-                        w.push(h * inv_scale);
-                    } else {
-                        cp.extend_from_slice(&q[..dim]);
+                let run = &net[start..start + user[2] * c];
+                if !rational {
+                    cp.extend_from_slice(run);
+                    continue;
+                }
+                match dim {
+                    1 => derive_run::<1>(run, inv_scale, &mut cp, &mut w),
+                    2 => derive_run::<2>(run, inv_scale, &mut cp, &mut w),
+                    3 => derive_run::<3>(run, inv_scale, &mut cp, &mut w),
+                    _ => {
+                        for q in run.chunks_exact(c) {
+                            let h = q[dim];
+                            cp.extend(q[..dim].iter().map(|&x| x / h));
+                            w.push(h * inv_scale);
+                        }
                     }
                 }
             }
@@ -863,6 +871,17 @@ pub fn split_affine(
             dim + 1
         ),
     })
+}
+
+/// The user's points and weights of a run of homogeneous points `(w P, w)`
+/// of dimension `D`: `P = (w P) / w` and `w` unscaled by `inv_scale`.
+fn derive_run<const D: usize>(run: &[f64], inv_scale: f64, cp: &mut Vec<f64>, w: &mut Vec<f64>) {
+    for q in run.chunks_exact(D + 1) {
+        let h = q[D];
+        let p: [f64; D] = std::array::from_fn(|x| q[x] / h);
+        cp.extend_from_slice(&p);
+        w.push(h * inv_scale);
+    }
 }
 
 /// `apply_along` for rows of `C` values (the last axis): fixed-size inner loops.
