@@ -813,6 +813,7 @@ impl TensorSpline {
             && (!self.is_rational() || set.indices[0] == [0, 0, 0]);
         let value = set.indices.len() == 1 && set.indices[0] == [0, 0, 0];
         let fixed = value && kernels::fits(self);
+        let fixed_jac = set.component_major && kernels::fits(self);
         let value = value && self.dirs.iter().all(|d| d.degree < MAXP);
         let jac =
             set.component_major && self.stride <= 4 && self.dirs.iter().all(|d| d.degree < MAXP);
@@ -825,6 +826,9 @@ impl TensorSpline {
                 |(s, buf), (chunk, (out, p))| {
                     if fixed {
                         return kernels::value_rows(self, p, out).map(|k| chunk * CHUNK + k);
+                    }
+                    if fixed_jac {
+                        return kernels::jacobian_rows(self, p, out).map(|k| chunk * CHUNK + k);
                     }
                     // the general kernels write a buffer in cache, copied out once
                     buf.resize(out.len(), 0.0);

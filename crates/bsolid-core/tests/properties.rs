@@ -247,6 +247,40 @@ proptest! {
         }
     }
 
+    /// The Jacobian (fixed-degree kernel up to degree 3, power-form
+    /// derivatives) equals, column by column, `derivative` with a unit order
+    /// (Piegl & Tiller A2.3 and the general quotient rule), also at knots.
+    #[test]
+    fn jacobian_columns_equal_first_derivatives(case in spline_case(true), rational in any::<bool>(), fr in prop::collection::vec(0.0f64..=1.0, 3..60)) {
+        let case = if rational { case } else { case.with(case.points.clone(), None) };
+        let s = case.build();
+        let (nd, dim) = (case.ndir, case.dim);
+        let mut x = params(&s, &fr);
+        // and rows on knots of every direction
+        for d in 0..nd {
+            let (lo, hi) = s.directions()[d].domain();
+            for &k in s.directions()[d].knots().iter().filter(|&&k| lo <= k && k <= hi) {
+                let mut row: Vec<f64> = x[..nd].to_vec();
+                row[d] = k;
+                x.extend(row);
+            }
+        }
+        let jac = s.jacobian(&x).unwrap();
+        let n = x.len() / nd;
+        for d in 0..nd {
+            let mut m = vec![0i64; nd];
+            m[d] = 1;
+            let col = s.derivative(&x, &m).unwrap();
+            let mag = col.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+            for pt in 0..n {
+                for c in 0..dim {
+                    let (a, b) = (jac[pt * dim * nd + c * nd + d], col[pt * dim + c]);
+                    prop_assert!((a - b).abs() <= 1e-12 * mag, "d{}: {} vs {} at {:?}", d, a, b, &x[pt * nd..(pt + 1) * nd]);
+                }
+            }
+        }
+    }
+
     #[test]
     fn unit_weights_equal_the_polynomial_spline(case in spline_case(false), fr in prop::collection::vec(0.0f64..=1.0, 3..60)) {
         let s = case.build();

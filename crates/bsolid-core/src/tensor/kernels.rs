@@ -183,6 +183,26 @@ fn basis_const<const K: usize>(knots: &[f64], span: usize, t: f64, inv: &[f64]) 
     n
 }
 
+impl PowerForm {
+    /// [`Self::eval`] and the first derivatives, from the same Horner pass.
+    #[inline(always)]
+    fn eval_d(&self, k: usize, t: f64) -> ([f64; MAXK], [f64; MAXK]) {
+        let e = 2 * k + usize::from(t > self.mid[k]);
+        let x = t - self.origin[e];
+        let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
+        let mut b = [0.0; MAXK];
+        b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
+        let mut d = [0.0; MAXK];
+        for m in (0..MAXK - 1).rev() {
+            for i in 0..MAXK {
+                d[i] = fma(d[i], x, b[i]);
+                b[i] = fma(b[i], x, c[m * MAXK + i]);
+            }
+        }
+        (b, d)
+    }
+}
+
 /// The first non-zero basis index and the `MAXK` basis values of `dir` at
 /// `t` (its degree below `MAXK`; zeros after the `degree + 1` non-zero ones).
 #[inline(always)]
@@ -294,6 +314,126 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
             ob,
         ) {
             return Some(bi * BATCH + q);
+        }
+    }
+    None
+}
+
+/// Jacobians at the parameter rows `p` into `o` (`dim * ndir` values per
+/// row, `J[x][d] = d x / d u_d` row-major), for a spline that [`fits`].
+/// Returns the first row whose result is not finite.
+pub(super) fn jacobian_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
+    macro_rules! go {
+        ($c:literal) => {
+            match s.dirs[2].degree {
+                0 => jac_ck::<$c, 1, T>(s, p, o),
+                1 => jac_ck::<$c, 2, T>(s, p, o),
+                2 => jac_ck::<$c, 3, T>(s, p, o),
+                _ => jac_ck::<$c, 4, T>(s, p, o),
+            }
+        };
+    }
+    match s.stride {
+        1 => go!(1),
+        2 => go!(2),
+        3 => go!(3),
+        _ => go!(4),
+    }
+}
+
+/// The Jacobian kernel: values and first derivatives of the homogeneous map
+/// in one pass over the touched control points (each w-run is contracted
+/// with the w values and the w derivatives), then the quotient rule.
+#[inline(always)]
+fn jac_ck<const C: usize, const KW: usize, T: Slot>(
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    let nd = s.ndir;
+    let dim = s.dim;
+    let per = dim * nd;
+    let rational = s.is_rational();
+    let [du, dv, dw] = &s.dirs;
+    let (n2, n3) = (dv.n_net(), dw.n_net());
+    let (su, sv) = (n2 * n3 * C, n3 * C);
+    let (ku, kv) = (du.degree + 1, dv.degree + 1);
+    let mut offs = [0usize; MAXK * MAXK];
+    for i in 0..ku {
+        for j in 0..kv {
+            offs[i * kv + j] = i * su + j * sv;
+        }
+    }
+    let nij = ku * kv;
+    let last = offs[nij - 1] + KW * C;
+    let net = &s.net[..];
+    let mut bases = [0usize; BATCH];
+    // values and derivatives per direction and point (padded directions: 1 and 0)
+    let mut nb = [[[1.0, 0.0, 0.0, 0.0]; BATCH]; 3];
+    let mut db = [[[0.0; MAXK]; BATCH]; 3];
+    for (bi, (pb, ob)) in p
+        .chunks(BATCH * nd)
+        .zip(o.chunks_mut(BATCH * per))
+        .enumerate()
+    {
+        let m = pb.len() / nd;
+        bases[..m].fill(0);
+        for (d, (dir, step)) in [(du, su), (dv, sv), (dw, C)]
+            .into_iter()
+            .enumerate()
+            .take(nd)
+        {
+            for (q, t) in pb.chunks_exact(nd).map(|t| t[d]).enumerate() {
+                let k = dir.span(t) - dir.degree;
+                if dir.degree > 0 {
+                    (nb[d][q], db[d][q]) = dir.poly.eval_d(k, t);
+                }
+                bases[q] += k * step;
+            }
+        }
+        for (q, (&base, dst)) in bases[..m].iter().zip(ob.chunks_exact_mut(per)).enumerate() {
+            let (nu, nv, nw4) = (&nb[0][q], &nb[1][q], &nb[2][q]);
+            let (du_, dv_, dw4) = (&db[0][q], &db[1][q], &db[2][q]);
+            let block = &net[base..base + last];
+            // a[0]: value, a[1..4]: d/du, d/dv, d/dw of the homogeneous map
+            let mut a = [[0.0; C]; 4];
+            for i in 0..ku {
+                for j in 0..kv {
+                    let row = &block[offs[i * kv + j]..offs[i * kv + j] + KW * C];
+                    let mut k0 = [0.0; C];
+                    let mut k1 = [0.0; C];
+                    for k in 0..KW {
+                        for c in 0..C {
+                            k0[c] = fma(nw4[k], row[k * C + c], k0[c]);
+                            k1[c] = fma(dw4[k], row[k * C + c], k1[c]);
+                        }
+                    }
+                    let (b0, bu, bv) = (nu[i] * nv[j], du_[i] * nv[j], nu[i] * dv_[j]);
+                    for c in 0..C {
+                        a[0][c] = fma(b0, k0[c], a[0][c]);
+                        a[1][c] = fma(bu, k0[c], a[1][c]);
+                        a[2][c] = fma(bv, k0[c], a[2][c]);
+                        a[3][c] = fma(b0, k1[c], a[3][c]);
+                    }
+                }
+            }
+            let mut finite = true;
+            for d in 0..nd {
+                for x in 0..dim {
+                    let v = if rational {
+                        let w = a[0][C - 1];
+                        // (A_d - w_d S) / w with S = A / w
+                        (a[1 + d][x] - a[1 + d][C - 1] * (a[0][x] / w)) / w
+                    } else {
+                        a[1 + d][x]
+                    };
+                    finite &= v.is_finite();
+                    dst[x * nd + d].set(v);
+                }
+            }
+            if !finite {
+                return Some(bi * BATCH + q);
+            }
         }
     }
     None
