@@ -42,9 +42,8 @@ pub struct Direction {
     pub(crate) closed: bool,
     /// Reciprocal knot differences of Cox-de Boor, per span (see [`inverse_differences`]).
     inv: Vec<f64>,
-    /// Span lookup: the domain cut into equal cells, each cell's first span
-    /// (the span search then walks a step or two from there).
-    cells: Vec<u32>,
+    /// Span lookup: the domain cut into equal cells (see [`Cell`]).
+    cells: Vec<Cell>,
     /// Cells per unit parameter.
     cell_scale: f64,
     /// Domain ends and the span of the right end (the last non-empty one).
@@ -56,22 +55,54 @@ pub struct Direction {
     pub(crate) poly: kernels::PowerForm,
 }
 
+/// One cell of the span lookup of a [`Direction`]: the span of its points
+/// below `split` and of those at or above it (`split` is the one knot inside
+/// the cell, or infinity when there is none, or more than one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cell {
+    split: f64,
+    below: u32,
+    above: u32,
+}
+
 impl Direction {
     pub(crate) fn new(degree: usize, knots: Vec<f64>, n: usize, closed: bool) -> Self {
         let n_net = if closed { n + degree } else { n };
         let inv = inverse_differences(&knots, n_net, degree);
         let (lo, hi) = (knots[degree], knots[n_net]);
-        let count = (4 * (n_net - degree)).clamp(1, 1 << 16);
+        // cells about half the shortest non-empty span wide, so that almost
+        // every cell holds at most one knot (4 per span at least, 2^16 at most)
+        let shortest = (degree..n_net)
+            .map(|s| knots[s + 1] - knots[s])
+            .filter(|&h| h > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let fine = (2.0 * (hi - lo) / shortest).ceil().min(65536.0) as usize;
+        let count = fine.max(4 * (n_net - degree)).clamp(1, 1 << 16);
         let cell_scale = count as f64 / (hi - lo);
         let cells = (0..count)
             .map(|c| {
-                find_span(
-                    &knots,
-                    n_net,
-                    degree,
+                let (a, b) = (
                     lo + (hi - lo) * c as f64 / count as f64,
-                )
-                .min(n_net - 1) as u32
+                    lo + (hi - lo) * (c + 1) as f64 / count as f64,
+                );
+                let s0 = find_span(&knots, n_net, degree, a);
+                let split = knots[s0 + 1];
+                let (split, s1) = if split >= b || split >= hi {
+                    (f64::INFINITY, s0)
+                } else {
+                    let s1 = find_span(&knots, n_net, degree, split);
+                    // a second knot in the cell: its points take the search
+                    if knots[s1 + 1] < b {
+                        (f64::INFINITY, s0)
+                    } else {
+                        (split, s1)
+                    }
+                };
+                Cell {
+                    split,
+                    below: s0 as u32,
+                    above: s1 as u32,
+                }
             })
             .collect();
         let last_span = find_span(&knots, n_net, degree, hi);
@@ -123,22 +154,31 @@ impl Direction {
     }
     #[inline(always)]
     pub(crate) fn span(&self, t: f64) -> usize {
-        // the lookup cell gives a span at or below the answer; walk up from it.
-        // Same result as `find_span` (checked by the tests on random knots).
+        // The cell of t gives two candidate spans and the knot between them;
+        // the choice is a select, not a branch. The candidate is checked
+        // (one more comparison, almost always true: it fails only for a
+        // cell with several knots, or a t that rounds into the next cell),
+        // else the binary search decides. Same result as `find_span`
+        // (checked by the tests on random knots, at knots and cell ends).
         if !(t < self.hi) {
             return self.last_span;
         }
-        let n = self.knots.len() - self.degree - 1;
         let c = ((t - self.lo) * self.cell_scale) as usize;
-        let mut s = self.cells[c.min(self.cells.len() - 1)] as usize;
-        // the cell boundary may round above t: step back if needed
-        while s > self.degree && self.knots[s] > t {
-            s -= 1;
+        let cell = &self.cells[c.min(self.cells.len() - 1)];
+        let s = if t >= cell.split {
+            cell.above
+        } else {
+            cell.below
+        } as usize;
+        if self.knots[s] <= t && t < self.knots[s + 1] {
+            return s;
         }
-        while s + 1 < n && self.knots[s + 1] <= t {
-            s += 1;
-        }
-        s
+        find_span(
+            &self.knots,
+            self.knots.len() - self.degree - 1,
+            self.degree,
+            t,
+        )
     }
     /// The reciprocal knot differences of span `span`.
     pub(crate) fn inv_row(&self, span: usize) -> &[f64] {

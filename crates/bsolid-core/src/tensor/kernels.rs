@@ -24,7 +24,7 @@
 
 use std::mem::MaybeUninit;
 
-use super::{BasisMatrix, Direction, TensorSpline};
+use super::{BasisMatrix, TensorSpline};
 use crate::basis::{ders_basis_funs, BasisScratch};
 
 /// One output value of an evaluation: an `f64`, or a `MaybeUninit<f64>` of
@@ -203,14 +203,6 @@ impl PowerForm {
     }
 }
 
-/// The first non-zero basis index and the `MAXK` basis values of `dir` at
-/// `t` (its degree below `MAXK`; zeros after the `degree + 1` non-zero ones).
-#[inline(always)]
-fn basis_upto4(dir: &Direction, t: f64) -> (usize, [f64; MAXK]) {
-    let k = dir.span(t) - dir.degree;
-    (k, dir.poly.eval(k, t))
-}
-
 /// Whether [`value_rows`] serves this spline.
 pub(super) fn fits(s: &TensorSpline) -> bool {
     s.stride <= 4 && s.dirs.iter().all(|d| d.degree < MAXK)
@@ -293,10 +285,15 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
                     }
                 }
                 _ => {
+                    // spans first, then the basis values: two short loops
+                    // whose iterations the CPU overlaps
+                    let mut ks = [0usize; BATCH];
+                    for (k, t) in ks.iter_mut().zip(ts.clone()) {
+                        *k = dir.span(t) - dir.degree;
+                    }
                     for (q, t) in ts.enumerate() {
-                        let (k, b) = basis_upto4(dir, t);
-                        nb[d][q] = b;
-                        bases[q] += k * step;
+                        nb[d][q] = dir.poly.eval(ks[q], t);
+                        bases[q] += ks[q] * step;
                     }
                 }
             }
@@ -665,6 +662,7 @@ fn grid_w_ck<const C: usize, const KW: usize, const R: bool, T: Slot>(
 mod tests {
     use super::*;
     use crate::knots::{find_span, validate};
+    use crate::tensor::Direction;
     use proptest::prelude::*;
 
     fn solid(rational: bool, degree: i64) -> TensorSpline {
@@ -772,7 +770,8 @@ mod tests {
             for t in ts {
                 let span = find_span(&knots, n, p, t);
                 ders_basis_funs(&knots, span, p, t, 0, &mut s, &mut want);
-                let (k, got) = basis_upto4(&d, t);
+                let k = d.span(t) - p;
+                let got = d.poly.eval(k, t);
                 prop_assert_eq!(k, span - p);
                 let exact = at_knots.contains(&t);
                 for i in 0..MAXK {
