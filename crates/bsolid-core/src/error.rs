@@ -1,6 +1,6 @@
 //! The one error type of the core.
 //!
-//! Every user mistake that can reach the core becomes one variant of [`Error`],
+//! Every user mistake that can reach the core becomes one variant of [`Error`](enum@Error),
 //! carrying the values involved. Messages are lowercase without a final period
 //! and say what was expected and what came, so that the Python binding can show
 //! them unchanged as `ValueError`.

@@ -2,7 +2,7 @@
 //! elevation), splitting and restriction, reversal and axis swaps, clamping,
 //! affine maps, and exact extraction of iso-surfaces, faces and edges.
 //!
-//! Every refinement runs the one-dimensional kernels of [`crate::refine`]
+//! Every refinement runs the one-dimensional kernels of `refine`
 //! along one axis of the homogeneous net. A closed direction is unrolled over
 //! several periods, refined as an open spline there, and its middle period is
 //! read back as the new periodic net, so closed stays closed.
@@ -11,7 +11,7 @@ use crate::basis::BasisScratch;
 use crate::error::{Error, Result};
 use crate::knots::{validate, validate_periodic};
 use crate::refine::FatCurve;
-use crate::tensor::{dir_prefix, Direction, TensorSpline, DIRECTION_NAMES};
+use crate::tensor::{dir_prefix, fma, Direction, TensorSpline, DIRECTION_NAMES};
 
 /// An operation on an unrolled closed direction: the curve, its unrolled
 /// knots, the number of periods and the points per period.
@@ -87,27 +87,35 @@ impl TensorSpline {
         let rational = self.is_rational();
         let user: Vec<usize> = dirs.iter().map(|d| d.n).collect();
         let count = user[0] * user[1] * user[2];
-        let mut cp = Vec::with_capacity(count * dim);
-        let mut w = Vec::with_capacity(if rational { count } else { 0 });
+        let mut cp = vec![0.0; count * dim];
+        let mut w = vec![0.0; if rational { count } else { 0 }];
         let inv_scale = 1.0 / self.wscale; // a power of two: exact
+        let run_pts = user[2];
         for i in 0..user[0] {
             for j in 0..user[1] {
                 // the w-run of the user's points is contiguous in the net
                 let start = (i * shape[1] + j) * shape[2] * c;
-                let run = &net[start..start + user[2] * c];
+                let run = &net[start..start + run_pts * c];
+                let k = (i * user[1] + j) * run_pts;
+                let pts = &mut cp[k * dim..(k + run_pts) * dim];
                 if !rational {
-                    cp.extend_from_slice(run);
+                    pts.copy_from_slice(run);
                     continue;
                 }
+                let ws = &mut w[k..k + run_pts];
                 match dim {
-                    1 => derive_run::<1>(run, inv_scale, &mut cp, &mut w),
-                    2 => derive_run::<2>(run, inv_scale, &mut cp, &mut w),
-                    3 => derive_run::<3>(run, inv_scale, &mut cp, &mut w),
+                    1 => derive_run::<1>(run, inv_scale, pts, ws),
+                    2 => derive_run::<2>(run, inv_scale, pts, ws),
+                    3 => derive_run::<3>(run, inv_scale, pts, ws),
                     _ => {
-                        for q in run.chunks_exact(c) {
+                        for ((q, p), wk) in
+                            run.chunks_exact(c).zip(pts.chunks_exact_mut(dim)).zip(ws)
+                        {
                             let h = q[dim];
-                            cp.extend(q[..dim].iter().map(|&x| x / h));
-                            w.push(h * inv_scale);
+                            for (x, &y) in p.iter_mut().zip(&q[..dim]) {
+                                *x = y / h;
+                            }
+                            *wk = h * inv_scale;
                         }
                     }
                 }
@@ -123,7 +131,9 @@ impl TensorSpline {
         }
         // combinations of finite points overflow only in extreme cases; the
         // user points show it (and evaluation checks its own results)
-        if let Some(k) = cp.iter().position(|x| !x.is_finite()) {
+        // (a branch-free pass first: the search only runs when something is wrong)
+        if !cp.iter().fold(true, |ok, x| ok & x.is_finite()) {
+            let k = cp.iter().position(|x| !x.is_finite()).unwrap_or(0);
             return Err(Error::Overflow {
                 what: "refinement",
                 at: format!("control point {}", k / dim),
@@ -292,23 +302,30 @@ impl TensorSpline {
                     .collect()
             })
             .collect();
-        let mut net = vec![0.0; outer * rows * inner];
+        // every row of the result is written once, in order: no zero-filling
+        let mut net = Vec::with_capacity(outer * rows * inner);
         let src_block = shape[axis] * inner;
         match inner {
             // the last axis: each "point" is one homogeneous control point
-            1 => apply_small::<1>(&self.net, &mut net, &nz, outer, src_block, rows),
-            2 => apply_small::<2>(&self.net, &mut net, &nz, outer, src_block, rows),
-            3 => apply_small::<3>(&self.net, &mut net, &nz, outer, src_block, rows),
-            4 => apply_small::<4>(&self.net, &mut net, &nz, outer, src_block, rows),
+            1 => apply_small::<1>(&self.net, &mut net, &nz, outer, src_block),
+            2 => apply_small::<2>(&self.net, &mut net, &nz, outer, src_block),
+            3 => apply_small::<3>(&self.net, &mut net, &nz, outer, src_block),
+            4 => apply_small::<4>(&self.net, &mut net, &nz, outer, src_block),
             _ => {
                 for o in 0..outer {
                     let src = &self.net[o * src_block..(o + 1) * src_block];
-                    let dst = &mut net[o * rows * inner..(o + 1) * rows * inner];
-                    for (i, row) in nz.iter().enumerate() {
-                        let d = &mut dst[i * inner..(i + 1) * inner];
-                        for &(j, v) in row {
-                            for (x, &y) in d.iter_mut().zip(&src[j * inner..(j + 1) * inner]) {
-                                *x += v * y;
+                    let slab = |j: usize| &src[j * inner..(j + 1) * inner];
+                    for row in &nz {
+                        let start = net.len();
+                        match row.split_first() {
+                            None => net.resize(start + inner, 0.0),
+                            Some((&(j, v), rest)) => {
+                                net.extend(slab(j).iter().map(|&y| v * y));
+                                for &(j, v) in rest {
+                                    for (x, &y) in net[start..].iter_mut().zip(slab(j)) {
+                                        *x = fma(v, y, *x);
+                                    }
+                                }
                             }
                         }
                     }
@@ -875,35 +892,36 @@ pub fn split_affine(
 
 /// The user's points and weights of a run of homogeneous points `(w P, w)`
 /// of dimension `D`: `P = (w P) / w` and `w` unscaled by `inv_scale`.
-fn derive_run<const D: usize>(run: &[f64], inv_scale: f64, cp: &mut Vec<f64>, w: &mut Vec<f64>) {
-    for q in run.chunks_exact(D + 1) {
+fn derive_run<const D: usize>(run: &[f64], inv_scale: f64, cp: &mut [f64], w: &mut [f64]) {
+    for ((q, p), wk) in run.chunks_exact(D + 1).zip(cp.chunks_exact_mut(D)).zip(w) {
         let h = q[D];
-        let p: [f64; D] = std::array::from_fn(|x| q[x] / h);
-        cp.extend_from_slice(&p);
-        w.push(h * inv_scale);
+        // one division per point, not per coordinate (within an ulp of q / h)
+        let inv = 1.0 / h;
+        for x in 0..D {
+            p[x] = q[x] * inv;
+        }
+        *wk = h * inv_scale;
     }
 }
 
 /// `apply_along` for rows of `C` values (the last axis): fixed-size inner loops.
 fn apply_small<const C: usize>(
     src_net: &[f64],
-    net: &mut [f64],
+    net: &mut Vec<f64>,
     nz: &[Vec<(usize, f64)>],
     outer: usize,
     src_block: usize,
-    rows: usize,
 ) {
     for o in 0..outer {
         let src = &src_net[o * src_block..(o + 1) * src_block];
-        let dst = &mut net[o * rows * C..(o + 1) * rows * C];
-        for (i, row) in nz.iter().enumerate() {
+        for row in nz {
             let mut acc = [0.0; C];
             for &(j, v) in row {
                 for c in 0..C {
-                    acc[c] += v * src[j * C + c];
+                    acc[c] = fma(v, src[j * C + c], acc[c]);
                 }
             }
-            dst[i * C..(i + 1) * C].copy_from_slice(&acc);
+            net.extend_from_slice(&acc);
         }
     }
 }

@@ -14,7 +14,7 @@
 use rayon::prelude::*;
 
 mod kernels;
-use kernels::fma;
+pub(crate) use kernels::fma;
 pub use kernels::Slot;
 
 use crate::basis::{basis_funs_inv, ders_basis_funs, BasisScratch};
@@ -51,7 +51,7 @@ pub struct Direction {
     hi: f64,
     last_span: usize,
     /// For degrees below [`kernels::MAXK`]: the non-zero basis functions of
-    /// each span in power form about the span's nearer end (see [`power_form`]).
+    /// each span in power form about the span's nearer end (see [`kernels::PowerForm`]).
     pub(crate) poly: kernels::PowerForm,
 }
 
@@ -71,13 +71,15 @@ impl Direction {
         let inv = inverse_differences(&knots, n_net, degree);
         let (lo, hi) = (knots[degree], knots[n_net]);
         // cells about half the shortest non-empty span wide, so that almost
-        // every cell holds at most one knot (4 per span at least, 2^16 at most)
+        // every cell holds at most one knot (4 to 16 per span: very unequal
+        // spans leave some cells with several knots, which take the search)
         let shortest = (degree..n_net)
             .map(|s| knots[s + 1] - knots[s])
             .filter(|&h| h > 0.0)
             .fold(f64::INFINITY, f64::min);
         let fine = (2.0 * (hi - lo) / shortest).ceil().min(65536.0) as usize;
-        let count = fine.max(4 * (n_net - degree)).clamp(1, 1 << 16);
+        let spans = n_net - degree;
+        let count = fine.clamp(4 * spans, 16 * spans).clamp(1, 1 << 16);
         let cell_scale = count as f64 / (hi - lo);
         let cells = (0..count)
             .map(|c| {

@@ -12,9 +12,11 @@
 //!   direction, `degree + 1`: the w-run of the net touched by a point is
 //!   contiguous, `KW * C` values, contracted fully unrolled.
 //!
-//! The u and v basis values come from a per-direction fixed-degree recurrence
-//! (degrees 0 to [`MAXK`]` - 1`); their `(p+1) (q+1)` products and net offsets
-//! are one flat loop. Splines of higher degree use the general kernels.
+//! Points go in batches: first, per direction, the spans and the basis values
+//! of the whole batch (for degrees 2 and 3 from the [`PowerForm`] of the span,
+//! one Horner pass on a SIMD vector; degree 1 by its one-step recurrence),
+//! then the contractions, whose `(p+1) (q+1)` rows and net offsets are one
+//! flat loop. Degrees of [`MAXK`] and above use the general kernels.
 //! Products are accumulated with fused multiply-adds where the CPU has them.
 //!
 //! Outputs are written once, through [`Slot`], also into memory that need not
