@@ -482,7 +482,7 @@ impl TensorSpline {
         let shape: Vec<usize> = samples.iter().map(Vec::len).collect();
         let closed: Vec<bool> = self.directions().iter().map(|d| d.closed).collect();
         let size = self
-            .control_points
+            .control_points()
             .iter()
             .fold(1.0f64, |a, &x| a.max(x.abs()));
         let mesh = grid_mesh(&grid, &shape, self.dim, &closed, 1e-10 * size);

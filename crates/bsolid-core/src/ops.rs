@@ -11,7 +11,9 @@ use crate::basis::BasisScratch;
 use crate::error::{Error, Result};
 use crate::knots::{validate, validate_periodic};
 use crate::refine::FatCurve;
-use crate::tensor::{dir_prefix, fma, Direction, TensorSpline, DIRECTION_NAMES};
+use std::sync::OnceLock;
+
+use crate::tensor::{dir_prefix, fma, Direction, TensorSpline, UserNet, DIRECTION_NAMES};
 
 /// An operation on an unrolled closed direction: the curve, its unrolled
 /// knots, the number of periods and the points per period.
@@ -82,10 +84,54 @@ impl TensorSpline {
         shape: [usize; 3],
         net: Vec<f64>,
     ) -> Result<TensorSpline> {
+        for (d, dir) in dirs.iter().enumerate().take(ndir) {
+            let pre = dir_prefix(ndir, d);
+            if dir.closed {
+                validate_periodic(&pre, &dir.knots, dir.n, dir.degree)?;
+            } else {
+                validate(&pre, &dir.knots, dir.n, dir.degree)?;
+            }
+        }
+        // combinations of finite points overflow only in extreme cases; the net
+        // shows it (a branch-free pass, searched again only when something is wrong)
         let c = self.stride;
-        let dim = self.dim;
-        let rational = self.is_rational();
-        let user: Vec<usize> = dirs.iter().map(|d| d.n).collect();
+        if !net.iter().fold(true, |ok, x| ok & x.is_finite()) {
+            let k = net.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            // the net point's index, wrapped back onto the user's net
+            let at = k / c;
+            let idx = [
+                at / (shape[1] * shape[2]),
+                at / shape[2] % shape[1],
+                at % shape[2],
+            ];
+            let user: Vec<usize> = dirs[..ndir].iter().map(|d| d.n).collect();
+            let flat = (0..ndir).fold(0, |f, d| f * user[d] + idx[d] % user[d]);
+            return Err(Error::Overflow {
+                what: "refinement",
+                at: format!("control point {}", crate::error::index_of(flat, &user)),
+            });
+        }
+        // the homogeneous net is kept as computed (same weight scale); the
+        // user's points and weights are derived from it when first asked for
+        debug_assert_eq!(net.len(), shape.iter().product::<usize>() * c);
+        Ok(TensorSpline {
+            ndir,
+            dim: self.dim,
+            dirs,
+            user: OnceLock::new(),
+            net,
+            stride: c,
+            wscale: self.wscale,
+        })
+    }
+
+    /// The user's control points and weights from the homogeneous wrapped net
+    /// (inverse of `build_net`): the first `n` points of each direction,
+    /// `P = (w P) / w`, and `w` without the inner power-of-two scale.
+    pub(crate) fn derived_user_net(&self) -> UserNet {
+        let (c, dim, rational) = (self.stride, self.dim, self.is_rational());
+        let shape = net_shape(self);
+        let user: Vec<usize> = self.dirs.iter().map(|d| d.n).collect();
         let count = user[0] * user[1] * user[2];
         let mut cp = vec![0.0; count * dim];
         let mut w = vec![0.0; if rational { count } else { 0 }];
@@ -95,62 +141,30 @@ impl TensorSpline {
             for j in 0..user[1] {
                 // the w-run of the user's points is contiguous in the net
                 let start = (i * shape[1] + j) * shape[2] * c;
-                let run = &net[start..start + run_pts * c];
+                let run = &self.net[start..start + run_pts * c];
                 let k = (i * user[1] + j) * run_pts;
                 let pts = &mut cp[k * dim..(k + run_pts) * dim];
                 if !rational {
                     pts.copy_from_slice(run);
                     continue;
                 }
-                let ws = &mut w[k..k + run_pts];
-                match dim {
-                    1 => derive_run::<1>(run, inv_scale, pts, ws),
-                    2 => derive_run::<2>(run, inv_scale, pts, ws),
-                    3 => derive_run::<3>(run, inv_scale, pts, ws),
-                    _ => {
-                        for ((q, p), wk) in
-                            run.chunks_exact(c).zip(pts.chunks_exact_mut(dim)).zip(ws)
-                        {
-                            let h = q[dim];
-                            for (x, &y) in p.iter_mut().zip(&q[..dim]) {
-                                *x = y / h;
-                            }
-                            *wk = h * inv_scale;
-                        }
+                for ((q, p), wk) in run
+                    .chunks_exact(c)
+                    .zip(pts.chunks_exact_mut(dim))
+                    .zip(&mut w[k..k + run_pts])
+                {
+                    let h = q[dim];
+                    for (x, &y) in p.iter_mut().zip(&q[..dim]) {
+                        *x = y / h;
                     }
+                    *wk = h * inv_scale;
                 }
             }
         }
-        for (d, dir) in dirs.iter().enumerate().take(ndir) {
-            let pre = dir_prefix(ndir, d);
-            if dir.closed {
-                validate_periodic(&pre, &dir.knots, dir.n, dir.degree)?;
-            } else {
-                validate(&pre, &dir.knots, dir.n, dir.degree)?;
-            }
+        UserNet {
+            points: cp,
+            weights: rational.then_some(w),
         }
-        // combinations of finite points overflow only in extreme cases; the
-        // user points show it (and evaluation checks its own results)
-        // (a branch-free pass first: the search only runs when something is wrong)
-        if !cp.iter().fold(true, |ok, x| ok & x.is_finite()) {
-            let k = cp.iter().position(|x| !x.is_finite()).unwrap_or(0);
-            return Err(Error::Overflow {
-                what: "refinement",
-                at: format!("control point {}", k / dim),
-            });
-        }
-        // the homogeneous net is kept as computed (same weight scale), so no
-        // second pass rebuilds it from the derived points
-        Ok(TensorSpline {
-            ndir,
-            dim,
-            dirs,
-            control_points: cp,
-            weights: if rational { Some(w) } else { None },
-            net,
-            stride: c,
-            wscale: self.wscale,
-        })
     }
 
     /// The net as fat curves along `axis`: one per combination of the other
@@ -710,14 +724,17 @@ impl TensorSpline {
         crate::error::check_finite("matrix", a, &[dim, dim])?;
         crate::error::check_finite("vector", b, &[dim])?;
         let cp: Vec<f64> = self
-            .control_points
+            .control_points()
             .chunks_exact(dim)
             .flat_map(|p| {
                 (0..dim).map(move |i| (0..dim).map(|j| a[i * dim + j] * p[j]).sum::<f64>() + b[i])
             })
             .collect();
         let mut s = TensorSpline {
-            control_points: cp,
+            user: OnceLock::from(UserNet {
+                points: cp,
+                weights: self.weights().map(<[f64]>::to_vec),
+            }),
             ..self.clone()
         };
         s.build_net()?;
@@ -890,20 +907,6 @@ pub fn split_affine(
     })
 }
 
-/// The user's points and weights of a run of homogeneous points `(w P, w)`
-/// of dimension `D`: `P = (w P) / w` and `w` unscaled by `inv_scale`.
-fn derive_run<const D: usize>(run: &[f64], inv_scale: f64, cp: &mut [f64], w: &mut [f64]) {
-    for ((q, p), wk) in run.chunks_exact(D + 1).zip(cp.chunks_exact_mut(D)).zip(w) {
-        let h = q[D];
-        // one division per point, not per coordinate (within an ulp of q / h)
-        let inv = 1.0 / h;
-        for x in 0..D {
-            p[x] = q[x] * inv;
-        }
-        *wk = h * inv_scale;
-    }
-}
-
 /// `apply_along` for rows of `C` values (the last axis): fixed-size inner loops.
 fn apply_small<const C: usize>(
     src_net: &[f64],
@@ -929,6 +932,80 @@ fn apply_small<const C: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The user's points and weights of a refined spline, derived lazily from
+    /// its net, rebuild the same spline: equal values, and equal (derived
+    /// once, then cached) on every access; equality forces the derivation.
+    #[test]
+    fn derived_user_points_rebuild_the_refined_spline() {
+        let n = 5;
+        let pts: Vec<f64> = (0..n * n * n * 3)
+            .map(|i| (i as f64 * 0.37).sin())
+            .collect();
+        let w: Vec<f64> = (0..n * n * n)
+            .map(|i| 1.0 + 0.5 * (i as f64 * 0.11).sin())
+            .collect();
+        let ws = [n, n, n];
+        for (rational, closed) in [(false, false), (true, false), (true, true)] {
+            let s = TensorSpline::new(crate::SplineInput {
+                ndir: 3,
+                control_shape: &[n, n, n, 3],
+                control_points: &pts,
+                weights: rational.then_some((&ws[..], &w[..])),
+                degree: &[Some(2); 3],
+                knots: &[None, None, None],
+                closed: &[false, closed, false],
+            })
+            .unwrap();
+            let r = s
+                .refine(0, &[0.3, 0.6])
+                .unwrap()
+                .refine(1, &[0.25])
+                .unwrap();
+            assert!(r.user.get().is_none(), "nothing derived yet");
+            let cp = r.control_points().to_vec();
+            assert_eq!(r.control_points().as_ptr(), r.control_points().as_ptr());
+            let shape = r.control_shape();
+            let user: Vec<usize> = shape[..3].to_vec();
+            let knots: Vec<Vec<f64>> = r.directions().iter().map(|d| d.knots().to_vec()).collect();
+            let degree: Vec<Option<i64>> = r
+                .directions()
+                .iter()
+                .map(|d| Some(d.degree() as i64))
+                .collect();
+            let kref: Vec<Option<&[f64]>> = knots.iter().map(|k| Some(k.as_slice())).collect();
+            let back = TensorSpline::new(crate::SplineInput {
+                ndir: 3,
+                control_shape: &shape,
+                control_points: &cp,
+                weights: r.weights().map(|w| (&user[..], w)),
+                degree: &degree,
+                knots: &kref,
+                closed: &[false, closed, false],
+            })
+            .unwrap();
+            let x: Vec<f64> = (0..300)
+                .map(|i| (f64::from(i) * 0.618_034).fract())
+                .collect();
+            let (a, b, c) = (
+                s.evaluate(&x).unwrap(),
+                r.evaluate(&x).unwrap(),
+                back.evaluate(&x).unwrap(),
+            );
+            for ((a, b), c) in a.iter().zip(&b).zip(&c) {
+                assert!(
+                    (a - b).abs() <= 1e-13 && (b - c).abs() <= 1e-13,
+                    "{a} {b} {c}"
+                );
+            }
+            let again = s
+                .refine(0, &[0.3, 0.6])
+                .unwrap()
+                .refine(1, &[0.25])
+                .unwrap();
+            assert!(again == r && again.user.get().is_some());
+        }
+    }
 
     #[test]
     fn periodic_canonical_vectors() {

@@ -11,6 +11,8 @@
 //! (`n + degree` points, the first `degree` repeated at the end). Polynomial
 //! splines skip the weight coordinate.
 
+use std::sync::OnceLock;
+
 use rayon::prelude::*;
 
 mod kernels;
@@ -248,18 +250,43 @@ pub struct SplineInput<'a> {
 }
 
 /// A B-spline or NURBS with 1, 2 or 3 parametric directions.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Equality compares the directions, the control points and weights and the
+/// homogeneous net (two splines with the same points but nets computed along
+/// different paths may differ in the last bits).
+#[derive(Debug, Clone)]
 pub struct TensorSpline {
     pub(crate) ndir: usize,
     pub(crate) dim: usize,
     pub(crate) dirs: [Direction; 3],
-    pub(crate) control_points: Vec<f64>,
-    pub(crate) weights: Option<Vec<f64>>,
+    /// The control points and weights in the user's form: as given, or, for
+    /// the result of an operation, derived from `net` when first asked for
+    /// (a chain of refinements computes only nets).
+    pub(crate) user: OnceLock<UserNet>,
     /// Homogeneous wrapped net, shape `(N1, N2, N3, stride)`.
     pub(crate) net: Vec<f64>,
     pub(crate) stride: usize,
     /// The power of two the weights are multiplied by inside `net`.
     pub(crate) wscale: f64,
+}
+
+/// Control points (C order, `dim` per point) and weights in the user's form.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct UserNet {
+    pub(crate) points: Vec<f64>,
+    pub(crate) weights: Option<Vec<f64>>,
+}
+
+impl PartialEq for TensorSpline {
+    fn eq(&self, other: &Self) -> bool {
+        self.ndir == other.ndir
+            && self.dim == other.dim
+            && self.dirs == other.dirs
+            && self.stride == other.stride
+            && self.wscale == other.wscale
+            && self.net == other.net
+            && self.user_net() == other.user_net()
+    }
 }
 
 pub(crate) fn dir_prefix(ndir: usize, d: usize) -> String {
@@ -403,8 +430,10 @@ impl TensorSpline {
             ndir,
             dim,
             dirs,
-            control_points: input.control_points.to_vec(),
-            weights,
+            user: OnceLock::from(UserNet {
+                points: input.control_points.to_vec(),
+                weights,
+            }),
             net: Vec::new(),
             stride: 0,
             wscale: 1.0,
@@ -485,10 +514,16 @@ impl TensorSpline {
     /// underflows only for inputs that float64 cannot carry at all; those are
     /// rejected.
     pub(crate) fn build_net(&mut self) -> Result<()> {
-        let rational = self.weights.is_some();
+        let Some(user) = self.user.get() else {
+            return Err(Error::Invalid {
+                param: "control_points".into(),
+                message: "missing (internal error)".into(),
+            });
+        };
+        let rational = user.weights.is_some();
         let dim = self.dim;
         let stride = if rational { dim + 1 } else { dim };
-        let scale = match &self.weights {
+        let scale = match &user.weights {
             Some(w) => {
                 let (lo, hi) = w
                     .iter()
@@ -513,9 +548,9 @@ impl TensorSpline {
                     // wrapped index into the user's net
                     let src = ((i % m1) * m2 + (j % m2)) * m3 + (k % m3);
                     let dst = ((i * n2 + j) * n3 + k) * stride;
-                    let w = self.weights.as_ref().map_or(1.0, |w| w[src] * scale);
+                    let w = user.weights.as_ref().map_or(1.0, |w| w[src] * scale);
                     for c in 0..dim {
-                        net[dst + c] = w * self.control_points[src * dim + c];
+                        net[dst + c] = w * user.points[src * dim + c];
                     }
                     if rational {
                         net[dst + dim] = w;
@@ -549,9 +584,14 @@ impl TensorSpline {
     pub fn dim(&self) -> usize {
         self.dim
     }
+    /// The control points and weights in the user's form, derived from the
+    /// net on first use when the spline is the result of an operation.
+    pub(crate) fn user_net(&self) -> &UserNet {
+        self.user.get_or_init(|| self.derived_user_net())
+    }
     /// Whether the spline has weights.
     pub fn is_rational(&self) -> bool {
-        self.weights.is_some()
+        self.stride > self.dim
     }
     /// The parametric directions (only the first [`ndir`](Self::ndir) are real).
     pub fn directions(&self) -> &[Direction] {
@@ -559,7 +599,7 @@ impl TensorSpline {
     }
     /// The control points as given, C order.
     pub fn control_points(&self) -> &[f64] {
-        &self.control_points
+        &self.user_net().points
     }
     /// Shape of the control-point array, `(n1, ..., dim)`.
     pub fn control_shape(&self) -> Vec<usize> {
@@ -569,7 +609,7 @@ impl TensorSpline {
     }
     /// The weights as given, or `None`.
     pub fn weights(&self) -> Option<&[f64]> {
-        self.weights.as_deref()
+        self.user_net().weights.as_deref()
     }
 
     /// Checks a flat array of parameter rows (`ndir` values each).
