@@ -187,7 +187,7 @@ def copy_bandwidth():
     a = np.ones(32 * 1024 * 1024)  # 256 MiB
     b = np.empty_like(a)
     t = median_time(lambda: np.copyto(b, a), repeat=5, min_time=0)
-    return 2 * a.nbytes / t  # read + write bytes per second
+    return a.nbytes / t  # bytes copied per second (the memory traffic is twice that)
 
 
 def run(quick=False, only_bsolid=False):
@@ -408,6 +408,46 @@ def main(argv=None):
     return 0
 
 
+def target_lines(rows, bw, mem_grid, mem_1e7):
+    """The targets of issue 6, judged from this run's rows (nothing typed in by hand)."""
+
+    def t(case_start, impl):
+        for r in rows:
+            if r["case"].startswith(case_start) and r["impl"] == impl:
+                return r
+        return None
+
+    out = ["## Targets (issue 6), judged from the table above", "", "| target | measured in this run | met? |", "|---|---|---|"]
+
+    def ratio_row(label, case_start, peer, need, what):
+        b, q = t(case_start, "bsolid"), t(case_start, peer)
+        if b is None or q is None:
+            out.append(f"| {label} | not measured ({peer} missing) | no |")
+            return
+        x = q["seconds"] / b["seconds"]
+        verdict = "yes" if x >= need else f"no, short by {need / x:.2f} x"
+        out.append(f"| {label} | {x:.1f} x ({what}: {b['seconds'] * 1e3:.2f} ms vs {q['seconds'] * 1e3:.2f} ms) | {verdict} |")
+
+    ratio_row("scattered evaluation >= 10 x scipy NdBSpline", "B cubic NURBS 20^3, 1e+06 scattered", "scipy NdBSpline", 10, "1e6 points, 2 threads")
+    ratio_row("first derivatives >= 10 x scipy", "B cubic NURBS 20^3, first derivatives", "scipy NdBSpline", 10, "all three at 1e5 points, 2 threads")
+    for case in ("B cubic NURBS 20^3, grid 100^3", "A B-spline 5^3 p=2, grid 100x100x100", "A NURBS 5^3 p=2, grid 100x100x100"):
+        ratio_row(f"100^3 grid >= 3 x the numpy separable evaluation ({case.split(',')[0]})", case, "numpy separable", 3, "2 threads")
+    for case in ("B cubic NURBS 20^3, grid 100^3", "A B-spline 5^3 p=2, grid 100x100x100", "A NURBS 5^3 p=2, grid 100x100x100"):
+        b = t(case, "bsolid")
+        if b is not None and b.get("out_bytes"):
+            floor = b["out_bytes"] / bw
+            x = b["seconds"] / floor
+            out.append(f"| 100^3 grid within 4 x of its bandwidth floor ({case.split(',')[0]}) | {x:.1f} x the floor ({b['seconds'] * 1e3:.2f} ms vs {floor * 1e3:.2f} ms) | {'yes' if x <= 4 else f'no, {x / 4:.2f} x too slow'} |")
+    ratio_row("knot insertion >= 5 x splipy", "C insert 10 knots", "splipy", 5, "10 knots in each of u, v, w")
+    g = mem_grid[0] / mem_grid[1]
+    out.append(f"| peak memory for a grid <= 1.5 x its output | {g:.2f} x | {'yes' if g <= 1.5 else 'no'} |")
+    extra = mem_1e7[0] - mem_1e7[1]
+    out.append(f"| 1e7 scattered points in chunks, no multi-gigabyte temporary | {mem_1e7[0] / mem_1e7[1]:.2f} x the output ({mem_1e7[1] / 1e6:.0f} MB), {extra / 1e6:.1f} MB beyond it | {'yes' if extra < 1e8 else 'no'} |")
+    out.append("| 1- and 2-thread figures | in the table | yes |")
+    out.append("")
+    return out
+
+
 def write_report(rows, one, bw, out_bytes, mem_grid, mem_1e7, commit):
     by_case = {}
     for r in rows:
@@ -423,7 +463,8 @@ def write_report(rows, one, bw, out_bytes, mem_grid, mem_1e7, commit):
         "ratio = peer time / bsolid time (2 threads); bsolid's 1-thread time from a child",
         "process with `RAYON_NUM_THREADS=1`.",
         "",
-        f"Copy bandwidth (numpy copy of 256 MiB, read + write): {bw / 1e9:.2f} GB/s.",
+        f"Copy bandwidth (numpy copy of 256 MiB): {bw / 1e9:.2f} GB/s copied ({2 * bw / 1e9:.2f} GB/s of memory traffic, read + write).",
+        "A grid's floor is its output bytes over the copy bandwidth: the time to copy an array of the output's size.",
         "",
         "| case | implementation | time | ratio | note |",
         "|---|---|---:|---:|---|",
@@ -437,7 +478,7 @@ def write_report(rows, one, bw, out_bytes, mem_grid, mem_1e7, commit):
                 t1 = one.get(case)
                 note = (f"1 thread: {t1 * 1e3:.2f} ms" if t1 else "") + (f"; {note}" if note else "")
                 if r.get("out_bytes"):
-                    floor = 2 * r["out_bytes"] / bw  # writing the output, counted as the copy counts it
+                    floor = r["out_bytes"] / bw  # the time to copy an array the size of the output
                     note += f"; floor {floor * 1e3:.2f} ms ({r['seconds'] / floor:.1f} x floor)"
             lines.append(f"| {case} | {r['impl']} | {r['seconds'] * 1e3:.2f} ms | {ratio:.2f} | {note} |")
     lines += [
@@ -448,6 +489,7 @@ def write_report(rows, one, bw, out_bytes, mem_grid, mem_1e7, commit):
         f"({mem_1e7[0] / mem_1e7[1]:.2f} x): the points are evaluated in chunks of 2048, no temporary beyond the output.",
         "",
     ]
+    lines += target_lines(rows, bw, mem_grid, mem_1e7)
     path = os.path.join(ROOT, "BENCHMARKS.md")
     notes_path = os.path.join(HERE, "notes.md")
     if os.path.exists(notes_path):
