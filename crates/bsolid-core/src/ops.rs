@@ -938,25 +938,8 @@ mod tests {
     /// once, then cached) on every access; equality forces the derivation.
     #[test]
     fn derived_user_points_rebuild_the_refined_spline() {
-        let n = 5;
-        let pts: Vec<f64> = (0..n * n * n * 3)
-            .map(|i| (i as f64 * 0.37).sin())
-            .collect();
-        let w: Vec<f64> = (0..n * n * n)
-            .map(|i| 1.0 + 0.5 * (i as f64 * 0.11).sin())
-            .collect();
-        let ws = [n, n, n];
         for (rational, closed) in [(false, false), (true, false), (true, true)] {
-            let s = TensorSpline::new(crate::SplineInput {
-                ndir: 3,
-                control_shape: &[n, n, n, 3],
-                control_points: &pts,
-                weights: rational.then_some((&ws[..], &w[..])),
-                degree: &[Some(2); 3],
-                knots: &[None, None, None],
-                closed: &[false, closed, false],
-            })
-            .unwrap();
+            let s = crate::tensor::test_support::wavy_solid(5, 2, rational, [false, closed, false]);
             let r = s
                 .refine(0, &[0.3, 0.6])
                 .unwrap()

@@ -1624,8 +1624,56 @@ impl DerivSet {
     }
 }
 
+/// Fixtures shared by the unit tests of the crate.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use super::{SplineInput, TensorSpline};
+
+    /// A clamped knot vector of degree `p`: interior knots `step` times the
+    /// running sum of `gaps` (a gap of 0 repeats a knot), the end `top_gap`
+    /// after the last.
+    pub(crate) fn gapped_knots(gaps: &[u8], p: usize, step: f64, top_gap: f64) -> Vec<f64> {
+        let mut knots = vec![0.0; p + 1];
+        let mut x = 0.0;
+        for g in gaps {
+            x += f64::from(*g) * step;
+            knots.push(x);
+        }
+        knots.extend(std::iter::repeat_n(x + top_gap, p + 1));
+        knots
+    }
+
+    /// An `n x n x n` solid of the given degree with a wavy net, weights in
+    /// [0.5, 2] when rational, default knots.
+    pub(crate) fn wavy_solid(
+        n: usize,
+        degree: i64,
+        rational: bool,
+        closed: [bool; 3],
+    ) -> TensorSpline {
+        let pts: Vec<f64> = (0..n * n * n * 3)
+            .map(|i| (i as f64 * 0.37).sin())
+            .collect();
+        let w: Vec<f64> = (0..n * n * n)
+            .map(|i| 1.25 + 0.75 * (i as f64 * 0.91).sin())
+            .collect();
+        let ws = [n, n, n];
+        TensorSpline::new(SplineInput {
+            ndir: 3,
+            control_shape: &[n, n, n, 3],
+            control_points: &pts,
+            weights: rational.then_some((&ws[..], &w[..])),
+            degree: &[Some(degree); 3],
+            knots: &[None, None, None],
+            closed: &closed,
+        })
+        .expect("a valid fixture")
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::test_support::gapped_knots;
     use super::*;
     use proptest::prelude::*;
 
@@ -1634,14 +1682,7 @@ mod tests {
         /// cell boundaries and at the domain ends, for knots with repeats.
         #[test]
         fn span_lookup_equals_find_span(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..5, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
-            let mut knots = vec![0.0; p + 1];
-            let mut x = 0.0;
-            for g in &gaps {
-                x += f64::from(*g) * 0.37;
-                knots.push(x);
-            }
-            let top = x + 1.0;
-            knots.extend(std::iter::repeat_n(top, p + 1));
+            let knots = gapped_knots(&gaps, p, 0.37, 1.0);
             let n = knots.len() - p - 1;
             prop_assume!(n > p && crate::knots::validate("", &knots, n, p).is_ok());
             let d = Direction::new(p, knots.clone(), n, false);
@@ -1666,13 +1707,7 @@ mod basis_path_tests {
         /// The fused value-and-derivative recurrence equals Piegl & Tiller A2.3.
         #[test]
         fn fused_first_derivatives_equal_a23(gaps in prop::collection::vec(1u8..4, 1..12), p in 0usize..6, f in 0.0f64..=1.0) {
-            let mut knots = vec![0.0; p + 1];
-            let mut x = 0.0;
-            for g in &gaps {
-                x += f64::from(*g) * 0.3;
-                knots.push(x);
-            }
-            knots.extend(std::iter::repeat_n(x + 0.7, p + 1));
+            let knots = super::test_support::gapped_knots(&gaps, p, 0.3, 0.7);
             let n = knots.len() - p - 1;
             prop_assume!(n > p);
             let d = Direction::new(p, knots.clone(), n, false);

@@ -210,24 +210,70 @@ pub(super) fn fits(s: &TensorSpline) -> bool {
     s.stride <= 4 && s.dirs.iter().all(|d| d.degree < MAXK)
 }
 
+/// Calls `$kernel::<C, KW, T>(s, p, o)` with the stride `C` and the w-width
+/// `KW` of the spline `s` as constants (a spline that [`fits`]).
+macro_rules! by_stride_and_width {
+    ($kernel:ident, $s:expr, $p:expr, $o:expr) => {{
+        macro_rules! width {
+            ($c:literal) => {
+                match $s.dirs[2].degree {
+                    0 => $kernel::<$c, 1, T>($s, $p, $o),
+                    1 => $kernel::<$c, 2, T>($s, $p, $o),
+                    2 => $kernel::<$c, 3, T>($s, $p, $o),
+                    _ => $kernel::<$c, 4, T>($s, $p, $o),
+                }
+            };
+        }
+        match $s.stride {
+            1 => width!(1),
+            2 => width!(2),
+            3 => width!(3),
+            _ => width!(4),
+        }
+    }};
+}
+
 /// Points at the parameter rows `p` into `o` (`dim` values per row), for a
 /// spline that [`fits`]. Returns the first row whose result is not finite.
 pub(super) fn value_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    macro_rules! go {
-        ($c:literal) => {
-            match s.dirs[2].degree {
-                0 => rows_ck::<$c, 1, T>(s, p, o),
-                1 => rows_ck::<$c, 2, T>(s, p, o),
-                2 => rows_ck::<$c, 3, T>(s, p, o),
-                _ => rows_ck::<$c, 4, T>(s, p, o),
+    by_stride_and_width!(rows_ck, s, p, o)
+}
+
+/// Where the control points touched by one point lie: the net strides of u
+/// and v, and the offsets of the `(p+1)(q+1)` w-runs from the first touched
+/// control point, for stride `C` and w-width `KW`.
+struct Layout {
+    su: usize,
+    sv: usize,
+    ku: usize,
+    kv: usize,
+    offs: [usize; MAXK * MAXK],
+    nij: usize,
+    /// Values from the first touched control point to the end of the last w-run.
+    last: usize,
+}
+
+impl Layout {
+    fn new<const C: usize, const KW: usize>(s: &TensorSpline) -> Self {
+        let [du, dv, dw] = &s.dirs;
+        let (su, sv) = (dv.n_net() * dw.n_net() * C, dw.n_net() * C);
+        let (ku, kv) = (du.degree + 1, dv.degree + 1);
+        let mut offs = [0usize; MAXK * MAXK];
+        for i in 0..ku {
+            for j in 0..kv {
+                offs[i * kv + j] = i * su + j * sv;
             }
-        };
-    }
-    match s.stride {
-        1 => go!(1),
-        2 => go!(2),
-        3 => go!(3),
-        _ => go!(4),
+        }
+        let nij = ku * kv;
+        Self {
+            su,
+            sv,
+            ku,
+            kv,
+            offs,
+            nij,
+            last: offs[nij - 1] + KW * C,
+        }
     }
 }
 
@@ -241,18 +287,15 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
     let dim = s.dim;
     let rational = s.is_rational();
     let [du, dv, dw] = &s.dirs;
-    let (n2, n3) = (dv.n_net(), dw.n_net());
-    let (su, sv) = (n2 * n3 * C, n3 * C);
-    let (ku, kv) = (du.degree + 1, dv.degree + 1);
-    // net offsets of the (i, j) rows relative to the first touched point
-    let mut offs = [0usize; MAXK * MAXK];
-    for i in 0..ku {
-        for j in 0..kv {
-            offs[i * kv + j] = i * su + j * sv;
-        }
-    }
-    let nij = ku * kv;
-    let last = offs[nij - 1] + KW * C;
+    let Layout {
+        su,
+        sv,
+        ku,
+        kv,
+        offs,
+        nij,
+        last,
+    } = Layout::new::<C, KW>(s);
     let net = &s.net[..];
     // Points go in batches: first the spans and basis values of the whole
     // batch, one direction at a time (short independent iterations that the
@@ -322,22 +365,7 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
 /// row, `J[x][d] = d x / d u_d` row-major), for a spline that [`fits`].
 /// Returns the first row whose result is not finite.
 pub(super) fn jacobian_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    macro_rules! go {
-        ($c:literal) => {
-            match s.dirs[2].degree {
-                0 => jac_ck::<$c, 1, T>(s, p, o),
-                1 => jac_ck::<$c, 2, T>(s, p, o),
-                2 => jac_ck::<$c, 3, T>(s, p, o),
-                _ => jac_ck::<$c, 4, T>(s, p, o),
-            }
-        };
-    }
-    match s.stride {
-        1 => go!(1),
-        2 => go!(2),
-        3 => go!(3),
-        _ => go!(4),
-    }
+    by_stride_and_width!(jac_ck, s, p, o)
 }
 
 /// The Jacobian kernel: values and first derivatives of the homogeneous map
@@ -354,17 +382,15 @@ fn jac_ck<const C: usize, const KW: usize, T: Slot>(
     let per = dim * nd;
     let rational = s.is_rational();
     let [du, dv, dw] = &s.dirs;
-    let (n2, n3) = (dv.n_net(), dw.n_net());
-    let (su, sv) = (n2 * n3 * C, n3 * C);
-    let (ku, kv) = (du.degree + 1, dv.degree + 1);
-    let mut offs = [0usize; MAXK * MAXK];
-    for i in 0..ku {
-        for j in 0..kv {
-            offs[i * kv + j] = i * su + j * sv;
-        }
-    }
-    let nij = ku * kv;
-    let last = offs[nij - 1] + KW * C;
+    let Layout {
+        su,
+        sv,
+        ku,
+        kv,
+        offs,
+        last,
+        ..
+    } = Layout::new::<C, KW>(s);
     let net = &s.net[..];
     let mut bases = [0usize; BATCH];
     // values and derivatives per direction and point (padded directions: 1 and 0)
@@ -664,32 +690,12 @@ fn grid_w_ck<const C: usize, const KW: usize, const R: bool, T: Slot>(
 mod tests {
     use super::*;
     use crate::knots::{find_span, validate};
+    use crate::tensor::test_support::{gapped_knots, wavy_solid};
     use crate::tensor::Direction;
     use proptest::prelude::*;
 
     fn solid(rational: bool, degree: i64) -> TensorSpline {
-        let n = 6;
-        let pts: Vec<f64> = (0..n * n * n * 3)
-            .map(|i| (i as f64 * 0.37).sin())
-            .collect();
-        let w: Vec<f64> = (0..n * n * n)
-            .map(|i| 1.25 + 0.75 * (i as f64 * 0.91).sin())
-            .collect();
-        let ws = [n, n, n];
-        TensorSpline::new(crate::SplineInput {
-            ndir: 3,
-            control_shape: &[n, n, n, 3],
-            control_points: &pts,
-            weights: if rational {
-                Some((&ws[..], &w[..]))
-            } else {
-                None
-            },
-            degree: &[Some(degree); 3],
-            knots: &[None, None, None],
-            closed: &[false; 3],
-        })
-        .unwrap()
+        wavy_solid(6, degree, rational, [false; 3])
     }
 
     /// A non-finite value inside the fast kernels (here planted in the net,
@@ -752,14 +758,7 @@ mod tests {
         /// the `p + 1` non-zero values; for knots with repeats and unequal spans.
         #[test]
         fn power_form_equals_the_recurrence(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..MAXK, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
-            let mut knots = vec![0.0; p + 1];
-            let mut x = 0.0;
-            for g in &gaps {
-                x += f64::from(*g) * 0.37;
-                knots.push(x);
-            }
-            let top = x + 1.0;
-            knots.extend(std::iter::repeat_n(top, p + 1));
+            let knots = gapped_knots(&gaps, p, 0.37, 1.0);
             let n = knots.len() - p - 1;
             prop_assume!(n > p && validate("", &knots, n, p).is_ok());
             let d = Direction::new(p, knots.clone(), n, false);
