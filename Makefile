@@ -29,8 +29,13 @@ demo: $(VENV)/.built
 
 test: test-rust test-python
 
+# The core twice: built for this CPU (as the extension is: AVX2, FMA), and
+# for baseline x86-64, where the kernels take their non-FMA branches.
 test-rust:
 	cargo test -p bsolid-core --quiet
+ifeq ($(shell uname -m),x86_64)
+	RUSTFLAGS="-C target-cpu=x86-64" cargo test -p bsolid-core --quiet --target-dir target/portable
+endif
 
 test-python: $(VENV)/.built
 	$(PY) -m pytest -q
