@@ -116,21 +116,9 @@ impl TensorSpline {
 
     /// `det J` on the tensor grid of the three parameter arrays, separably.
     fn det_grid(&self, g: [&[f64]; 3]) -> Result<Vec<f64>> {
-        let du = self.evaluate_grid(&g, Some(&[1, 0, 0]))?;
-        let dv = self.evaluate_grid(&g, Some(&[0, 1, 0]))?;
-        let dw = self.evaluate_grid(&g, Some(&[0, 0, 1]))?;
-        Ok((0..du.len() / 3)
-            .into_par_iter()
-            .map(|i| {
-                let (a, b, c) = (
-                    &du[3 * i..3 * i + 3],
-                    &dv[3 * i..3 * i + 3],
-                    &dw[3 * i..3 * i + 3],
-                );
-                // columns are the partial derivatives
-                det3(&[a[0], b[0], c[0], a[1], b[1], c[1], a[2], b[2], c[2]])
-            })
-            .collect())
+        // J[i][j] = d x_i / d u_j, row-major, nine values per grid point
+        let jac = self.jacobian_grid(&g)?;
+        Ok(jac.par_chunks_exact(9).map(det3).collect())
     }
 
     /// A composite Gauss rule with `nq[d]` points per knot span of direction d.

@@ -837,11 +837,7 @@ impl TensorSpline {
             Some(d) => self.check_deriv(d)?,
             None => [0; 3],
         };
-        for (d, g) in grids.iter().enumerate() {
-            for (k, &t) in g.iter().enumerate() {
-                self.check_param(d, t, PARAM_NAMES[d], &format!("{}[{k}]", PARAM_NAMES[d]))?;
-            }
-        }
+        self.check_grids(grids)?;
         self.check_out(
             out,
             grids.iter().map(|g| g.len()).product::<usize>() * self.dim,
@@ -855,6 +851,31 @@ impl TensorSpline {
         let mut g3: [&[f64]; 3] = [&zero, &zero, &zero];
         g3[..self.ndir].copy_from_slice(grids);
         self.grid(g3, &set, out)
+    }
+
+    fn check_grids(&self, grids: &[&[f64]]) -> Result<()> {
+        for (d, g) in grids.iter().enumerate() {
+            for (k, &t) in g.iter().enumerate() {
+                self.check_param(d, t, PARAM_NAMES[d], &format!("{}[{k}]", PARAM_NAMES[d]))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Jacobians on the tensor grid of `ndir` parameter arrays, separably and
+    /// in one pass (the value and the first derivatives, then the quotient
+    /// rule): `dim * ndir` values per grid point, row-major as [`Self::jacobian`].
+    ///
+    /// # Errors
+    /// A bad parameter (the arrays' count is the caller's to get right).
+    pub(crate) fn jacobian_grid(&self, grids: &[&[f64]]) -> Result<Vec<f64>> {
+        self.check_grids(grids)?;
+        let zero = [0.0];
+        let mut g3: [&[f64]; 3] = [&zero, &zero, &zero];
+        g3[..self.ndir].copy_from_slice(&grids[..self.ndir]);
+        let n = grids.iter().map(|g| g.len()).product::<usize>() * self.dim * self.ndir;
+        let set = DerivSet::jacobian(self.ndir, self.is_rational());
+        filled(n, |o| self.grid(g3, &set, o))
     }
 
     fn check_out<T>(&self, out: &[T], len: usize) -> Result<()> {
@@ -1673,9 +1694,53 @@ pub(crate) mod test_support {
 
 #[cfg(test)]
 mod tests {
-    use super::test_support::gapped_knots;
+    use super::test_support::{gapped_knots, wavy_solid};
     use super::*;
     use proptest::prelude::*;
+
+    /// The grid Jacobian (one separable pass, quotient rule per point) equals
+    /// the scattered Jacobian at every grid point, polynomial and rational,
+    /// open and closed, including the knots and the domain ends.
+    #[test]
+    fn grid_jacobian_equals_scattered() {
+        for (rational, closed, degree) in [
+            (false, false, 3),
+            (true, false, 2),
+            (true, true, 3),
+            (true, false, 5),
+        ] {
+            let s = wavy_solid(6, degree, rational, [false, closed, false]);
+            let g: Vec<Vec<f64>> = s
+                .directions()
+                .iter()
+                .map(|d| {
+                    let (lo, hi) = d.domain();
+                    (0..9)
+                        .map(|i| lo + (hi - lo) * f64::from(i) / 8.0)
+                        .collect()
+                })
+                .collect();
+            let refs: Vec<&[f64]> = g.iter().map(Vec::as_slice).collect();
+            let grid = s.jacobian_grid(&refs).unwrap();
+            let mut rows = Vec::new();
+            for a in &g[0] {
+                for b in &g[1] {
+                    for c in &g[2] {
+                        rows.extend([*a, *b, *c]);
+                    }
+                }
+            }
+            let want = s.jacobian(&rows).unwrap();
+            assert_eq!(grid.len(), want.len());
+            let mag = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for (k, (x, y)) in grid.iter().zip(&want).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-12 * mag,
+                    "{k}: {x} vs {y} (rational {rational}, closed {closed}, degree {degree})"
+                );
+            }
+        }
+    }
 
     proptest! {
         /// The span lookup table gives exactly `find_span`, also at knots, at
