@@ -1743,6 +1743,9 @@ mod tests {
     }
 
     proptest! {
+        // many generated knot vectors repeat a knot too often and are skipped
+        #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+
         /// The span lookup table gives exactly `find_span`, also at knots, at
         /// cell boundaries and at the domain ends, for knots with repeats.
         #[test]

@@ -154,7 +154,7 @@ fn params(s: &TensorSpline, fractions: &[f64]) -> Vec<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 96, max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
 
     #[test]
     fn knots_generated_are_valid((p, n, k) in basis_case()) {

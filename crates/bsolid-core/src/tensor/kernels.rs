@@ -753,6 +753,9 @@ mod tests {
     }
 
     proptest! {
+        // many generated knot vectors repeat a knot too often and are skipped
+        #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+
         /// The power form gives the basis values of the recurrence (A2.3) to
         /// a few ulps inside spans, exactly at every knot, and zeros after
         /// the `p + 1` non-zero values; for knots with repeats and unequal spans.
