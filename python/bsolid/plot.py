@@ -336,7 +336,7 @@ class Scene:
             shade = self._shade(F, -f) if self.lighting else np.ones(n)
             cols = np.tile(c, (n, 1))
             cols[:, :3] = np.clip(cols[:, :3] * shade[:, None], 0, 1)
-            polys += list(xy)
+            polys.append(xy)
             depth.append(z.mean(axis=1))
             fc.append(cols)
             if e is not None:
@@ -367,7 +367,7 @@ class Scene:
                 S = np.concatenate(parts)
             xy, z = project(S)
             n = len(S)
-            polys += list(xy)
+            polys.append(xy)
             depth.append(z.mean(axis=1) - nudge)
             fc.append(np.zeros((n, 4)))
             ec.append(np.tile(c, (n, 1)))
@@ -375,11 +375,15 @@ class Scene:
         ax = fig.add_axes([0, 0, 1, 1])
         allxy = []
         if polys:
+            # One (N, M, 2) array for all polygons and segments, the shorter ones
+            # padded by repeating their last vertex (same fill and outline): the
+            # form matplotlib turns into paths without a Python loop per polygon.
+            m = max(xy.shape[1] for xy in polys)
+            polys = np.concatenate([np.concatenate([xy, np.repeat(xy[:, -1:], m - xy.shape[1], axis=1)], axis=1) for xy in polys])
             order = np.argsort(-np.concatenate(depth), kind="stable")
             fcs, ecs, lws = np.concatenate(fc)[order], np.concatenate(ec)[order], np.concatenate(lw)[order]
-            ordered = [polys[i] for i in order]
-            ax.add_collection(PolyCollection(ordered, facecolors=fcs, edgecolors=ecs, linewidths=lws, closed=True))
-            allxy.append(np.concatenate([p.reshape(-1, 2) for p in polys]))
+            ax.add_collection(PolyCollection(polys[order], facecolors=fcs, edgecolors=ecs, linewidths=lws, closed=True))
+            allxy.append(polys.reshape(-1, 2))
         for P, c, sz in points:
             xy, _ = project(P)
             ax.scatter(xy[:, 0], xy[:, 1], s=sz, color=[c], zorder=5, edgecolors="none")
