@@ -18,6 +18,7 @@ True
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -345,12 +346,24 @@ def load(path):
 # ----- peers -------------------------------------------------------------------
 
 
+@contextlib.contextmanager
+def _peer_file(path, what):
+    """Turns the KeyError/TypeError/ValueError/IndexError of reading a malformed
+    peer file into one FileFormatError naming the file and what it should be."""
+    try:
+        yield
+    except FileFormatError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise FileFormatError(f"{path}: not a {what}: {type(exc).__name__} {exc}") from None
+
+
 def read_geomdl(path) -> list:
     """Splines from a geomdl JSON file (``geomdl.exchange.export_json``): curves,
     surfaces and volumes, polynomial or rational. geomdl orders a volume's
     control points with w slowest, then u, then v."""
     doc = _parse_json(_read_bytes(path), str(path))
-    try:
+    with _peer_file(path, "geomdl JSON file of splines"):
         shape = doc["shape"]
         kind = shape["type"]
         out = []
@@ -373,10 +386,6 @@ def read_geomdl(path) -> list:
             else:
                 raise FileFormatError(f"{path}: shape.type must be curve, surface or volume, got {kind!r}")
         return out
-    except FileFormatError:
-        raise
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise FileFormatError(f"{path}: not a geomdl JSON file of splines: {type(exc).__name__} {exc}") from None
 
 
 def write_geomdl(path, splines) -> None:
@@ -416,7 +425,7 @@ def read_splinepy(path) -> list:
     """Splines from a splinepy JSON file (``splinepy.io.json.export``, without
     base64): BSpline and NURBS entries; splinepy orders control points with u fastest."""
     doc = _parse_json(_read_bytes(path), str(path))
-    try:
+    with _peer_file(path, "splinepy JSON file of BSpline/NURBS"):
         if doc.get("Base64Encoding"):
             raise FileFormatError(f"{path}: base64-encoded splinepy files are not supported; export with base64encoding=False")
         out = []
@@ -436,10 +445,6 @@ def read_splinepy(path) -> list:
             cls = {1: BSplineCurve, 2: BSplineSurface, 3: BSplineSolid}[nd]
             out.append(cls(P, degree=deg if nd > 1 else deg[0], knots=kn if nd > 1 else kn[0], weights=W))
         return out
-    except FileFormatError:
-        raise
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise FileFormatError(f"{path}: not a splinepy JSON file of BSpline/NURBS: {type(exc).__name__} {exc}") from None
 
 
 def write_splinepy(path, splines) -> None:

@@ -925,14 +925,16 @@ impl TensorSpline {
             .zip(params.par_chunks(CHUNK * nd))
             .enumerate()
             .map_init(
-                || (PointScratch::new(self, set), Vec::new()),
-                |(s, buf), (chunk, (out, p))| {
+                // the general kernels' scratch, made only where they run
+                || (None, Vec::new()),
+                |(scratch, buf), (chunk, (out, p))| {
                     if fixed {
                         return kernels::value_rows(self, p, out).map(|k| chunk * CHUNK + k);
                     }
                     if fixed_jac {
                         return kernels::jacobian_rows(self, p, out).map(|k| chunk * CHUNK + k);
                     }
+                    let s = scratch.get_or_insert_with(|| PointScratch::new(self, set));
                     // the general kernels write a buffer in cache, copied out once
                     buf.resize(out.len(), 0.0);
                     let o = &mut buf[..];

@@ -27,7 +27,7 @@
 use std::mem::MaybeUninit;
 
 use super::{BasisMatrix, TensorSpline};
-use crate::basis::{ders_basis_funs, BasisScratch};
+use crate::basis::{basis_funs_fixed, ders_basis_funs, BasisScratch};
 
 /// One output value of an evaluation: an `f64`, or a `MaybeUninit<f64>` of
 /// memory not yet initialised. Kernels only ever write their outputs.
@@ -151,38 +151,6 @@ impl PowerForm {
         }
         b
     }
-}
-
-/// The `K = degree + 1` non-zero basis values on `span` at `t`: Piegl &
-/// Tiller A2.2 with the reciprocal knot differences `inv` precomputed (see
-/// `Direction::inv_row`), unrolled for the fixed `K`.
-#[inline(always)]
-fn basis_const<const K: usize>(knots: &[f64], span: usize, t: f64, inv: &[f64]) -> [f64; K] {
-    let p = K - 1;
-    let mut n = [0.0; K];
-    n[0] = 1.0;
-    if p == 0 {
-        return n;
-    }
-    // knots[span + 1 - p ..= span + p] and the p (p + 1) / 2 reciprocals
-    let kn = &knots[span + 1 - p..span + 1 + p];
-    let inv = &inv[..p * (p + 1) / 2];
-    let mut left = [0.0; K];
-    let mut right = [0.0; K];
-    let mut k = 0;
-    for j in 1..K {
-        left[j] = t - kn[p - j];
-        right[j] = kn[p + j - 1] - t;
-        let mut saved = 0.0;
-        for r in 0..j {
-            let temp = n[r] * inv[k];
-            k += 1;
-            n[r] = fma(right[r + 1], temp, saved);
-            saved = left[j - r] * temp;
-        }
-        n[j] = saved;
-    }
-    n
 }
 
 impl PowerForm {
@@ -324,7 +292,8 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
                 1 => {
                     for (q, t) in ts.enumerate() {
                         let span = dir.span(t);
-                        let b = basis_const::<2>(&dir.knots, span, t, dir.inv_row(span));
+                        let mut b = [0.0; 2];
+                        basis_funs_fixed(&dir.knots, span, 1, t, dir.inv_row(span), &mut b);
                         nb[d][q] = [b[0], b[1], 0.0, 0.0];
                         bases[q] += (span - 1) * step;
                     }
@@ -728,6 +697,17 @@ mod tests {
                 assert!(
                     err.contains(&format!("at params[{first}]")),
                     "{err}, want row {first}"
+                );
+                let jac_first = rows
+                    .chunks(3)
+                    .position(|t| s.jacobian(t).is_err())
+                    .expect("some Jacobian sees the planted value");
+                let err = s.jacobian(&rows).unwrap_err().to_string();
+                assert!(
+                    err.contains(&format!(
+                        "jacobian overflows float64 at params[{jac_first}]"
+                    )),
+                    "{err}, want row {jac_first}"
                 );
                 let grid_first = (0..g.len() * g.len() * g.len())
                     .find(|&k| {
