@@ -308,9 +308,11 @@ class _TensorProduct:
         return _wrap(self._s.refine(self._direction(direction), v.tolist()))
 
     def elevate_degree(self, direction=None, times=1):
-        """Raise the degree of ``direction`` by ``times`` (Piegl & Tiller A5.9).
+        """Raise the degree of ``direction`` by ``times``.
 
-        The geometry is unchanged. An unclamped open direction comes back clamped
+        The geometry is unchanged, to rounding for any knot spacing: each new
+        control point is a convex combination of the old ones (blossoms by
+        knot insertion; docs/accuracy.md). An unclamped open direction comes back clamped
         at its domain ends; a closed direction stays closed.
         """
         return _wrap(self._s.elevate_degree(self._direction(direction), as_int(times, "times")))

@@ -471,8 +471,9 @@ impl TensorSpline {
         self.refine(direction, &vec![value; times as usize])
     }
 
-    /// Raises the degree of direction `direction` by `times` (Piegl & Tiller
-    /// A5.9); the geometry is unchanged. An unclamped open direction comes back
+    /// Raises the degree of direction `direction` by `times` (blossoms by
+    /// knot insertion, `refine.rs`); the geometry is unchanged to
+    /// rounding. An unclamped open direction comes back
     /// clamped at its domain ends; a closed one stays closed.
     ///
     /// # Errors

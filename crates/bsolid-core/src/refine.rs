@@ -4,7 +4,7 @@
 //! curve whose control points are whole slabs of the net (every other index
 //! and the homogeneous coordinates flattened into one row of length `l`), the
 //! idea of splipy's tensordot. So knot insertion (Piegl & Tiller A5.4), degree
-//! elevation (A5.9), clamping and splitting are written once, here, for 1, 2
+//! elevation (blossoms by knot insertion), clamping and splitting are written once, here, for 1, 2
 //! and 3 directions alike. All work on homogeneous coordinates `(w P, w)`,
 //! where they are linear.
 
@@ -24,6 +24,14 @@ fn lerp_in_place(dst: &mut [f64], a: f64, y: &[f64]) {
     let b = 1.0 - a;
     for (d, &yi) in dst.iter_mut().zip(y) {
         *d = a * *d + b * yi;
+    }
+}
+
+/// `dst[i] += a * y[i]`.
+#[inline]
+fn lerp_acc(dst: &mut [f64], a: f64, y: &[f64]) {
+    for (d, &yi) in dst.iter_mut().zip(y) {
+        *d += a * yi;
     }
 }
 
@@ -140,9 +148,23 @@ impl FatCurve {
         }
     }
 
-    /// Degree elevation by `t` of a clamped curve: Piegl & Tiller A5.9
-    /// (DegreeElevateCurve), transcribed with its own loop counters.
-    #[allow(clippy::explicit_counter_loop)]
+    /// Degree elevation by `t` of a clamped curve, one degree at a time.
+    ///
+    /// Raising the degree `p` to `p + 1` keeps every knot and adds one copy of
+    /// each distinct value: the knot vector `s`. Coefficient `j` of the raised
+    /// curve is the mean of `p + 1` blossom values of the curve,
+    ///
+    /// `Q_j = 1/(p+1) * sum_{i=1}^{p+1} b(s_{j+1}, ..., s_{j+p+1} without s_{j+i})`
+    ///
+    /// (Lyche & Mørken, *Spline Methods*, the degree-elevation theorem; Cohen,
+    /// Lyche & Schumaker 1985). Each blossom value is the coefficient of the
+    /// curve on a refinement of its own knots in which those `p` arguments are
+    /// consecutive knots, so it is computed by Boehm knot insertion on a
+    /// window of `O(p)` control points: every step is a convex combination, so
+    /// the raised net is accurate to rounding for any knot spacing. Piegl &
+    /// Tiller's A5.9 (Bézier extraction, elevation, then knot removal) was used
+    /// before; its removal step divides by ratios of span lengths and lost up
+    /// to 6e6 (relative) for knots 1e-8 apart at degree 8.
     pub fn elevate(&self, t: usize) -> FatCurve {
         if t == 0 {
             return self.clone();
@@ -161,173 +183,107 @@ impl FatCurve {
                 l: self.l,
             };
         }
-        let (p, l) = (self.p, self.l);
-        let u = &self.knots;
-        let n = self.n() - 1;
-        let m = n + p + 1;
-        let ph = p + t;
-        let ph2 = ph / 2;
-        let bin = |a: usize, b: usize| -> f64 {
-            (0..b).fold(1.0, |acc, i| acc * (a - i) as f64 / (i + 1) as f64)
+        let mut c = self.elevate_once();
+        for _ in 1..t {
+            c = c.elevate_once();
+        }
+        c
+    }
+
+    /// The sparse matrix of one degree elevation of a clamped curve of degree
+    /// `p >= 1`: the raised knots and, per raised control point, its non-zero
+    /// coefficients `(old index, value)`, all non-negative and summing to 1.
+    pub fn elevation_rows(p: usize, knots: &[f64]) -> (Vec<f64>, Vec<Vec<(usize, f64)>>) {
+        let n = knots.len() - p - 1;
+        // raised knots: one more copy of every distinct value
+        let mut s = Vec::with_capacity(knots.len() + knots.len() / 2 + 2);
+        for (i, &k) in knots.iter().enumerate() {
+            s.push(k);
+            if i + 1 == knots.len() || knots[i + 1] != k {
+                s.push(k);
+            }
+        }
+        let q = p + 1;
+        let n_new = s.len() - q - 1;
+        let mult = |v: f64| {
+            let a = knots.partition_point(|&k| k < v);
+            let b = knots.partition_point(|&k| k <= v);
+            b - a
         };
-        // Bezier degree elevation coefficients
-        let mut bezalfs = vec![vec![0.0; p + 1]; ph + 1];
-        bezalfs[0][0] = 1.0;
-        bezalfs[ph][p] = 1.0;
-        for i in 1..=ph2 {
-            let inv = 1.0 / bin(ph, i);
-            let mpi = p.min(i);
-            for j in i.saturating_sub(t)..=mpi {
-                bezalfs[i][j] = inv * bin(p, j) * bin(t, i - j);
+        let mut rows = Vec::with_capacity(n_new);
+        let mut acc: Vec<f64> = Vec::new();
+        let mut xs: Vec<f64> = Vec::with_capacity(p);
+        let mut extra: Vec<f64> = Vec::with_capacity(p);
+        for j in 0..n_new {
+            let args = &s[j + 1..=j + q];
+            // the window of old control points every blossom of this row needs
+            let lo = crate::knots::find_span(knots, n, p, args[0]).saturating_sub(p + 1);
+            let hi = (crate::knots::find_span(knots, n, p, args[q - 1]) + 1).min(n - 1);
+            let w = hi - lo + 1;
+            acc.clear();
+            acc.resize(w, 0.0);
+            for skip in 0..q {
+                xs.clear();
+                xs.extend(args.iter().enumerate().filter(|&(i, _)| i != skip).map(|(_, &x)| x));
+                // the values to insert: each value's copies beyond the old ones
+                extra.clear();
+                let mut i = 0;
+                while i < xs.len() {
+                    let v = xs[i];
+                    let count = xs[i..].iter().take_while(|&&y| y == v).count();
+                    extra.extend(std::iter::repeat_n(v, count.saturating_sub(mult(v))));
+                    i += count;
+                }
+                let mut eye = vec![0.0; w * w];
+                for k in 0..w {
+                    eye[k * w + k] = 1.0;
+                }
+                let window = FatCurve {
+                    p,
+                    knots: knots[lo..=hi + p + 1].to_vec(),
+                    pts: eye,
+                    l: w,
+                };
+                let r = window.refine(&extra);
+                // the arguments are consecutive knots of the refinement, the
+                // copies of the smallest being the last ones of its value (the
+                // very last knot is no control point's inner knot)
+                let v0 = xs[0];
+                let last = r.knots.partition_point(|&k| k <= v0) - 1;
+                let c0 = xs.iter().take_while(|&&y| y == v0).count();
+                let ell = (last - c0).min(r.n() - 1);
+                debug_assert_eq!(&r.knots[ell + 1..=ell + p], &xs[..]);
+                for (a, &b) in acc.iter_mut().zip(r.row(ell)) {
+                    *a += b;
+                }
+            }
+            let inv = 1.0 / q as f64;
+            rows.push(
+                acc.iter()
+                    .enumerate()
+                    .filter(|&(_, &v)| v != 0.0)
+                    .map(|(k, &v)| (lo + k, v * inv))
+                    .collect(),
+            );
+        }
+        (s, rows)
+    }
+
+    fn elevate_once(&self) -> FatCurve {
+        let (s, rows) = Self::elevation_rows(self.p, &self.knots);
+        let l = self.l;
+        let mut pts = Vec::with_capacity(rows.len() * l);
+        for row in &rows {
+            let start = pts.len();
+            pts.resize(start + l, 0.0);
+            for &(k, v) in row {
+                lerp_acc(&mut pts[start..], v, self.row(k));
             }
         }
-        for i in ph2 + 1..ph {
-            let mpi = p.min(i);
-            for j in i.saturating_sub(t)..=mpi {
-                bezalfs[i][j] = bezalfs[ph - i][p - j];
-            }
-        }
-        // number of distinct interior knots bounds the output size
-        let distinct = u.windows(2).filter(|w| w[0] < w[1]).count();
-        let cap_pts = (n + 1) + distinct * t + t + 1;
-        let mut qw = vec![0.0; cap_pts * l];
-        let mut uh = vec![0.0; cap_pts + ph + 1];
-        let mut bpts = vec![0.0; (p + 1) * l];
-        let mut ebpts = vec![0.0; (ph + 1) * l];
-        let mut next_bpts = vec![0.0; p.max(1) * l];
-        let mut alfs = vec![0.0; p.max(1)];
-        let mut mh = ph;
-        let mut kind = ph + 1;
-        let mut r: isize = -1;
-        let mut a = p;
-        let mut b = p + 1;
-        let mut cind = 1usize;
-        let mut ua = u[0];
-        qw[..l].copy_from_slice(self.row(0));
-        for i in 0..=ph {
-            uh[i] = ua;
-        }
-        bpts.copy_from_slice(&self.pts[..(p + 1) * l]);
-        while b < m {
-            let i0 = b;
-            while b < m && u[b] == u[b + 1] {
-                b += 1;
-            }
-            let mul = b - i0 + 1;
-            mh += mul + t;
-            let ub = u[b];
-            let oldr = r;
-            r = p as isize - mul as isize;
-            let lbz = if oldr > 0 {
-                ((oldr + 2) / 2) as usize
-            } else {
-                1
-            };
-            let rbz = if r > 0 {
-                ph - ((r + 1) / 2) as usize
-            } else {
-                ph
-            };
-            if r > 0 {
-                let numer = ub - ua;
-                for k in (mul + 1..=p).rev() {
-                    alfs[k - mul - 1] = numer / (u[a + k] - ua);
-                }
-                for j in 1..=r as usize {
-                    let save = r as usize - j;
-                    let s = mul + j;
-                    for k in (s..=p).rev() {
-                        let al = alfs[k - s];
-                        for c in 0..l {
-                            bpts[k * l + c] =
-                                al * bpts[k * l + c] + (1.0 - al) * bpts[(k - 1) * l + c];
-                        }
-                    }
-                    next_bpts[save * l..(save + 1) * l].copy_from_slice(&bpts[p * l..(p + 1) * l]);
-                }
-            }
-            for i in lbz..=ph {
-                let e = &mut ebpts[i * l..(i + 1) * l];
-                e.fill(0.0);
-                let mpi = p.min(i);
-                for j in i.saturating_sub(t)..=mpi {
-                    let f = bezalfs[i][j];
-                    for c in 0..l {
-                        e[c] += f * bpts[j * l + c];
-                    }
-                }
-            }
-            if oldr > 1 {
-                let mut first = kind - 2;
-                let mut last = kind;
-                let den = ub - ua;
-                let bet = (ub - uh[kind - 1]) / den;
-                for tr in 1..oldr as usize {
-                    let mut i = first;
-                    let mut j = last;
-                    let mut kj = j - kind + 1;
-                    while j - i > tr {
-                        if i < cind {
-                            let alf = (ub - uh[i]) / (ua - uh[i]);
-                            for c in 0..l {
-                                qw[i * l + c] =
-                                    alf * qw[i * l + c] + (1.0 - alf) * qw[(i - 1) * l + c];
-                            }
-                        }
-                        if j >= lbz {
-                            let g = if (j as isize - tr as isize)
-                                <= kind as isize - ph as isize + oldr
-                            {
-                                (ub - uh[j - tr]) / den
-                            } else {
-                                bet
-                            };
-                            for c in 0..l {
-                                ebpts[kj * l + c] =
-                                    g * ebpts[kj * l + c] + (1.0 - g) * ebpts[(kj + 1) * l + c];
-                            }
-                        }
-                        i += 1;
-                        j -= 1;
-                        kj = kj.wrapping_sub(1);
-                    }
-                    first -= 1;
-                    last += 1;
-                }
-            }
-            if a != p {
-                for _ in 0..(ph as isize - oldr) as usize {
-                    uh[kind] = ua;
-                    kind += 1;
-                }
-            }
-            for j in lbz..=rbz {
-                qw[cind * l..(cind + 1) * l].copy_from_slice(&ebpts[j * l..(j + 1) * l]);
-                cind += 1;
-            }
-            if b < m {
-                for j in 0..r.max(0) as usize {
-                    bpts[j * l..(j + 1) * l].copy_from_slice(&next_bpts[j * l..(j + 1) * l]);
-                }
-                for j in r.max(0) as usize..=p {
-                    bpts[j * l..(j + 1) * l].copy_from_slice(self.row(b - p + j));
-                }
-                a = b;
-                b += 1;
-                ua = ub;
-            } else {
-                for i in 0..=ph {
-                    uh[kind + i] = ub;
-                }
-            }
-        }
-        let nh = mh - ph - 1; // last control index
-        qw.truncate((nh + 1) * l);
-        uh.truncate(nh + ph + 2);
         FatCurve {
-            p: ph,
-            knots: uh,
-            pts: qw,
+            p: self.p + 1,
+            knots: s,
+            pts,
             l,
         }
     }
