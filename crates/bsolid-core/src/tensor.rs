@@ -770,12 +770,27 @@ impl TensorSpline {
         let m = self.check_deriv(deriv)?;
         self.check_params(params)?;
         self.check_out(out, params.len() / self.ndir * self.dim)?;
+        if self.is_zero_derivative(m) {
+            out.iter_mut().for_each(|o| o.set(0.0));
+            return Ok(());
+        }
         self.scattered(
             params,
-            &DerivSet::derivative(m, self.is_rational()),
+            &DerivSet::derivative(m, self.degrees(), self.is_rational()),
             "derivative",
             out,
         )
+    }
+
+    /// The degree of each of the three (padded) directions.
+    fn degrees(&self) -> [usize; 3] {
+        [0, 1, 2].map(|d| self.dirs[d].degree)
+    }
+
+    /// A polynomial spline's derivative of an order above the degree in some
+    /// direction is identically zero (a rational one's is not).
+    fn is_zero_derivative(&self, m: [usize; 3]) -> bool {
+        !self.is_rational() && (0..3).any(|d| m[d] > self.dirs[d].degree)
     }
 
     /// The Jacobian `J[i][j] = d x_i / d u_j` at each row of `params`:
@@ -842,10 +857,14 @@ impl TensorSpline {
             out,
             grids.iter().map(|g| g.len()).product::<usize>() * self.dim,
         )?;
+        if self.is_zero_derivative(m) {
+            out.iter_mut().for_each(|o| o.set(0.0));
+            return Ok(());
+        }
         let set = if m == [0; 3] {
             DerivSet::value(self.is_rational())
         } else {
-            DerivSet::derivative(m, self.is_rational())
+            DerivSet::derivative(m, self.degrees(), self.is_rational())
         };
         let zero = [0.0];
         let mut g3: [&[f64]; 3] = [&zero, &zero, &zero];
@@ -1520,6 +1539,85 @@ struct DerivSet {
     component_major: bool,
     /// For each multi-index m: (position of l, position of m - l, binomial(m, l)) for 0 < l <= m.
     terms: Vec<Vec<(usize, usize, f64)>>,
+    /// A rational derivative's set is the whole box `0..=m`; its quotient rule
+    /// runs over the box directly (see [`QuotientBox`]) instead of `terms`.
+    quotient_box: Option<QuotientBox>,
+}
+
+/// The quotient rule over the box `0..=m` of a rational derivative. The
+/// homogeneous derivatives of an order above the degree in some direction are
+/// exactly zero, so the sum for `S^(k)` runs over `0 < l <= min(k, degree)`
+/// only: at most `prod(degree + 1)` terms per multi-index, not `prod(k + 1)`,
+/// and no table (order (32, 32, 32) of a quadratic NURBS needed 1.8e8 stored
+/// terms, 6 GB).
+#[derive(Debug, Clone)]
+struct QuotientBox {
+    m: [usize; 3],
+    degree: [usize; 3],
+    /// Pascal's triangle up to `max(m)`, row-major with stride `n = max(m) + 1`
+    /// (exact: C(32, 16) < 2^53).
+    binom: Vec<f64>,
+    n: usize,
+}
+
+impl QuotientBox {
+    fn new(m: [usize; 3], degree: [usize; 3]) -> Self {
+        let n = m.iter().copied().max().unwrap_or(0) + 1;
+        let mut binom = vec![0.0; n * n];
+        for a in 0..n {
+            binom[a * n] = 1.0;
+            for b in 1..=a {
+                binom[a * n + b] = binom[(a - 1) * n + b - 1] + binom[(a - 1) * n + b];
+            }
+        }
+        Self {
+            m,
+            degree,
+            binom,
+            n,
+        }
+    }
+
+    /// `S^(k) = (A^(k) - sum_{0 < l <= min(k, degree)} C(k, l) w^(l) S^(k-l)) / w^(0)`
+    /// for every k of the box in lexicographic order, into `res` (`dim` per k).
+    fn finish(&self, hom: &[f64], c: usize, dim: usize, res: &mut [f64]) {
+        let [m0, m1, m2] = self.m;
+        let [p0, p1, p2] = self.degree;
+        let n = self.n;
+        let pos = |a: usize, b: usize, g: usize| (a * (m1 + 1) + b) * (m2 + 1) + g;
+        let w0 = hom[dim];
+        for a in 0..=m0 {
+            for b in 0..=m1 {
+                for g in 0..=m2 {
+                    let k = pos(a, b, g);
+                    for x in 0..dim {
+                        res[k * dim + x] = hom[k * c + x];
+                    }
+                    for la in 0..=a.min(p0) {
+                        for lb in 0..=b.min(p1) {
+                            for lg in 0..=g.min(p2) {
+                                if la + lb + lg == 0 {
+                                    continue;
+                                }
+                                let wl = hom[pos(la, lb, lg) * c + dim];
+                                let coef = self.binom[a * n + la]
+                                    * self.binom[b * n + lb]
+                                    * self.binom[g * n + lg]
+                                    * wl;
+                                let r = pos(a - la, b - lb, g - lg);
+                                for x in 0..dim {
+                                    res[k * dim + x] -= coef * res[r * dim + x];
+                                }
+                            }
+                        }
+                    }
+                    for x in 0..dim {
+                        res[k * dim + x] /= w0;
+                    }
+                }
+            }
+        }
+    }
 }
 
 fn binomial(n: usize, k: usize) -> f64 {
@@ -1566,6 +1664,7 @@ impl DerivSet {
             outputs,
             component_major,
             terms,
+            quotient_box: None,
         }
     }
 
@@ -1573,21 +1672,28 @@ impl DerivSet {
         Self::build(vec![[0, 0, 0]], vec![[0, 0, 0]], false, rational)
     }
 
-    fn derivative(m: [usize; 3], rational: bool) -> Self {
-        let indices = if rational {
-            let mut v = Vec::new();
-            for a in 0..=m[0] {
-                for b in 0..=m[1] {
-                    for c in 0..=m[2] {
-                        v.push([a, b, c]);
-                    }
+    /// The derivative `m`: for a rational spline every multi-index of the box
+    /// `0..=m` (lexicographic), combined by [`QuotientBox`].
+    fn derivative(m: [usize; 3], degree: [usize; 3], rational: bool) -> Self {
+        if !rational {
+            return Self::build(vec![m], vec![m], false, false);
+        }
+        let mut indices = Vec::with_capacity((m[0] + 1) * (m[1] + 1) * (m[2] + 1));
+        for a in 0..=m[0] {
+            for b in 0..=m[1] {
+                for c in 0..=m[2] {
+                    indices.push([a, b, c]);
                 }
             }
-            v
-        } else {
-            vec![m]
-        };
-        Self::build(indices, vec![m], false, rational)
+        }
+        Self {
+            outputs: vec![indices.len() - 1],
+            terms: Vec::new(),
+            indices,
+            max: m,
+            component_major: false,
+            quotient_box: Some(QuotientBox::new(m, degree)),
+        }
     }
 
     fn jacobian(ndir: usize, rational: bool) -> Self {
@@ -1616,7 +1722,9 @@ impl DerivSet {
         res: &mut [f64],
         out: &mut [f64],
     ) {
-        if rational {
+        if let (true, Some(qb)) = (rational, &self.quotient_box) {
+            qb.finish(hom, c, dim, res);
+        } else if rational {
             // S^(m) = (A^(m) - sum_{0<l<=m} C(m,l) w^(l) S^(m-l)) / w^(0), in lexicographic order
             let w0 = hom[dim];
             for (mi, terms) in self.terms.iter().enumerate() {
