@@ -164,3 +164,78 @@ def test_elevation_matrix_is_convex():
     m = np.asarray(e.control_points)
     assert (m >= 0).all()
     np.testing.assert_allclose(m.sum(axis=1), 1.0, rtol=0, atol=8 * EPS)
+
+
+# ----- the fast degree-2/3 kernels at every span length -----------------------
+
+
+def exact_curve_derivative(knots, p, cp, x):
+    """r'(x) exactly: the hodograph's control points, then de Boor."""
+    t = [Fraction(k) for k in knots]
+    n = len(knots) - p - 1
+    q = []
+    for i in range(n - 1):
+        den = t[i + p + 1] - t[i + 1]
+        q.append([p * (Fraction(b) - Fraction(a)) / den if den else Fraction(0) for a, b in zip(cp[i], cp[i + 1])])
+    return exact_curve(knots[1:-1], p - 1, q, x)
+
+
+SPANS = [5e-324, 1e-310, 2.3e-308, 1e-300, 1e-200, 1e-155, 1e-103, 1e-20, 1.0, 1e20, 1e110, 1e200, 1e300, 1.7e308]
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+@pytest.mark.parametrize("h", SPANS)
+@pytest.mark.parametrize("where", ["alone", "among"])
+def test_fast_kernels_at_every_span_length(p, h, where):
+    """Values and derivatives of degree 1-3 curves whose span (alone, or one
+    span among unit spans) has length h, from the smallest positive float to
+    the largest finite domain: within a few eps of the exact reference (the
+    power form is scaled to its span, or the kernel falls back)."""
+    if where == "alone":
+        knots = [0.0] * (p + 1) + [h] * (p + 1)
+    else:
+        if h > 1e300:
+            pytest.skip("spans beside it would overflow the domain")
+        # unit spans, then [0, h], then spans of length h and max(h, 1)
+        knots = [-2.0] * (p + 1) + [-1.0, 0.0, h, 2 * h] + [2 * h + max(h, 1.0)] * (p + 1)
+    n = len(knots) - p - 1
+    cp = np.random.default_rng(3).uniform(-1, 1, size=(n, 2))
+    c = bsolid.BSplineCurve(cp, degree=p, knots=knots)
+    lo, hi = knots[p], knots[n]
+    span_lo, span_hi = 0.0, h
+    xs = sorted({lo, hi, span_lo, span_hi, span_lo + (span_hi - span_lo) * 0.3,
+                 span_lo + (span_hi - span_lo) * 0.5, span_lo + (span_hi - span_lo) * 0.8,
+                 lo + (hi - lo) * 0.9})
+    got = c.evaluate(np.array(xs))
+    for x, g in zip(xs, got):
+        want = [float(v) for v in exact_curve(knots, p, cp, x)]
+        assert np.abs(g - want).max() <= 8 * EPS, (x, g, want)
+    # derivatives: relative to their own size; an exact derivative beyond
+    # float64 must be an error, not an inf
+    exact = [exact_curve_derivative(knots, p, cp, x) for x in xs]
+    size = max(1, max(abs(v) for row in exact for v in row))
+    if size > Fraction(np.finfo(float).max):
+        with pytest.raises(ValueError, match="finite|overflow"):
+            c.jacobian(np.array(xs))
+        return
+    jac = c.jacobian(np.array(xs))[:, :, 0]
+    err = max(abs(Fraction(g) - v) for grow, row in zip(jac, exact) for g, v in zip(grow, row))
+    assert err <= 64 * EPS * size, (float(err / size), xs)
+
+
+@pytest.mark.parametrize("h", [1e-300, 1e-120, 1e110, 1e250])
+def test_fast_kernels_agree_with_the_grid_on_solids(h):
+    """A cubic solid with one extreme span per direction: scattered values
+    and Jacobians equal the grid's values and the general derivative path."""
+    k = [0.0] * 4 + [h] + [2 * h] * 4
+    s = bsolid.BSplineSolid(np.random.default_rng(1).uniform(-1, 1, (5, 5, 5, 3)), degree=3,
+                            knots=[k, k, k], weights=np.random.default_rng(2).uniform(0.5, 2, (5, 5, 5)))
+    g = np.array([0.0, 0.3 * h, h, 1.7 * h, 2 * h])
+    grid = s.evaluate_grid(g, g, g)
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    np.testing.assert_allclose(s.evaluate(x), grid.reshape(-1, 3), rtol=0, atol=8 * EPS * 3)
+    if 1 / h < 1e300:
+        jac = s.jacobian(x)
+        for j, e in enumerate([(1, 0, 0), (0, 1, 0), (0, 0, 1)]):
+            d = s.derivative(x, deriv=e)
+            np.testing.assert_allclose(jac[:, :, j], d, rtol=0, atol=1e-13 * np.abs(d).max())

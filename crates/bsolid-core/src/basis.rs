@@ -58,9 +58,15 @@ pub fn basis_funs(
     }
 }
 
-/// [`basis_funs`] with the reciprocals of its denominators given: `inv` holds
-/// `1 / (knots[span+r+1] - knots[span+1+r-j])` for `j = 1..=degree`, `r < j`, in
-/// that order. The same recurrence with products instead of divisions.
+/// [`basis_funs`] with the reciprocals of its denominators given, in the
+/// span's scale: the last entry of `inv` is a power of two `c` near
+/// `1 / (knots[span+1] - knots[span])`, and before it `inv` holds
+/// `1 / (c * (knots[span+r+1] - knots[span+1+r-j]))` for `j = 1..=degree`,
+/// `r < j`, in that order. The same recurrence with products instead of
+/// divisions, on the differences times `c`: scaling by a power of two is
+/// exact, so the values are those of the unscaled recurrence wherever that
+/// one neither overflows nor underflows, and stay finite for spans down to
+/// the smallest positive float (whose reciprocal is not finite).
 #[inline]
 pub fn basis_funs_inv(
     knots: &[f64],
@@ -123,6 +129,7 @@ pub fn basis_and_derivative_fixed<const M: usize>(
     basis_inv_core(knots, span, degree - 1, t, inv, &mut left, &mut right, val);
     let lower = *val;
     let k0 = (degree - 1) * degree / 2;
+    let c = inv[inv.len() - 1];
     let p = degree as f64;
     for r in 0..=degree {
         let mut d = 0.0;
@@ -132,12 +139,12 @@ pub fn basis_and_derivative_fixed<const M: usize>(
         if r < degree {
             d -= lower[r] * inv[k0 + r];
         }
-        der[r] = p * d;
+        der[r] = p * d * c; // the reciprocals are of the scaled differences
     }
     // the last step of the recurrence (j = degree)
     let j = degree;
-    left[j] = t - knots[span + 1 - j];
-    right[j] = knots[span + j] - t;
+    left[j] = (t - knots[span + 1 - j]) * c;
+    right[j] = (knots[span + j] - t) * c;
     let mut saved = 0.0;
     for r in 0..j {
         let temp = lower[r] * inv[k0 + r];
@@ -158,11 +165,12 @@ fn basis_inv_core(
     right: &mut [f64],
     out: &mut [f64],
 ) {
+    let c = inv[inv.len() - 1];
     out[0] = 1.0;
     let mut k = 0;
     for j in 1..=degree {
-        left[j] = t - knots[span + 1 - j];
-        right[j] = knots[span + j] - t;
+        left[j] = (t - knots[span + 1 - j]) * c;
+        right[j] = (knots[span + j] - t) * c;
         let mut saved = 0.0;
         for r in 0..j {
             let temp = out[r] * inv[k];

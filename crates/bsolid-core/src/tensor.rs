@@ -184,9 +184,10 @@ impl Direction {
             t,
         )
     }
-    /// The reciprocal knot differences of span `span`.
+    /// The reciprocal knot differences of span `span`, in its scale, then
+    /// the scale (see [`crate::basis::basis_funs_inv`]).
     pub(crate) fn inv_row(&self, span: usize) -> &[f64] {
-        let tri = self.degree * (self.degree + 1) / 2;
+        let tri = self.degree * (self.degree + 1) / 2 + 1;
         &self.inv[(span - self.degree) * tri..(span - self.degree + 1) * tri]
     }
     /// The non-zero basis values at `t` on `span` (A2.2 with the divisions
@@ -206,26 +207,38 @@ impl Direction {
 }
 
 /// For every span `s` in `[p, n - 1]` the `p (p + 1) / 2` reciprocals
-/// `1 / (t_{s+r+1} - t_{s+1-j+r})`, `j = 1..=p`, `r < j`: the denominators of
-/// Piegl & Tiller A2.2, which depend on the knots only. Empty spans (never
-/// evaluated) get zeros.
+/// `1 / (c (t_{s+r+1} - t_{s+1-j+r}))`, `j = 1..=p`, `r < j`: the denominators of
+/// Piegl & Tiller A2.2, which depend on the knots only, in the span's scale
+/// `c`, a power of two near `1 / (t_{s+1} - t_s)` (within `2^-1000..=2^1000`),
+/// which ends the row. Empty spans (never evaluated) get zeros.
 fn inverse_differences(knots: &[f64], n: usize, p: usize) -> Vec<f64> {
-    let tri = p * (p + 1) / 2;
+    let tri = p * (p + 1) / 2 + 1;
     let mut inv = vec![0.0; (n - p) * tri];
     for s in p..n {
-        if !(knots[s] < knots[s + 1]) {
+        let h = knots[s + 1] - knots[s];
+        if !(h > 0.0) {
             continue;
         }
+        let c = span_scale(h);
         let row = &mut inv[(s - p) * tri..(s - p + 1) * tri];
         let mut k = 0;
         for j in 1..=p {
             for r in 0..j {
-                row[k] = 1.0 / (knots[s + r + 1] - knots[s + 1 + r - j]);
+                row[k] = 1.0 / ((knots[s + r + 1] - knots[s + 1 + r - j]) * c);
                 k += 1;
             }
         }
+        row[k] = c;
     }
     inv
+}
+
+/// A power of two near `1 / h` for a span of length `h > 0`: `2^-e` for the
+/// binary exponent `e` of `h`, kept within `2^-1000..=2^1000` so that it is a
+/// finite normal number.
+fn span_scale(h: f64) -> f64 {
+    let e = ((h.to_bits() >> 52) & 0x7ff) as i32 - 1023; // -1023 for subnormals
+    2f64.powi(-e.clamp(-1000, 1000))
 }
 
 /// Everything needed to build a spline, as it comes from a user.

@@ -80,23 +80,43 @@ pub(crate) fn fma(a: f64, b: f64, c: f64) -> f64 {
 }
 
 /// The non-zero basis functions of every span of a direction of degree
-/// below [`MAXK`], in power form: for span `s` and end `e` (0: about
-/// `knots[s]`, 1: about `knots[s + 1]`), `coef[m][i]` is the coefficient of
-/// `x^m` in `N_{s-p+i}(knots[s + e] + x)`, zero-padded to `MAXK x MAXK`
-/// (the Taylor coefficients `N^(m) / m!` at that end, from Piegl & Tiller A2.3).
+/// below [`MAXK`], in power form in the span's own scale: for span `s` of
+/// length `h` and end `e` (0: about `knots[s]`, 1: about `knots[s + 1]`),
+/// `coef[m][i]` is the coefficient of `y^m` in `N_{s-p+i}(knots[s + e] + h y)`,
+/// zero-padded to `MAXK x MAXK` (the Taylor coefficients `h^m N^(m) / m!` at
+/// that end, from Piegl & Tiller A2.3).
 ///
-/// A point uses the expansion about the nearer end of its span, so `|x|` is
-/// at most half the span and, at a knot, `x = 0` and the values are exactly
-/// those of the recurrence there (a clamped end interpolates exactly).
-/// Evaluating all `MAXK` functions is then `MAXK - 1` fused multiply-adds of
-/// one SIMD vector (Horner), with no division and no data-dependent branch,
-/// instead of the `O(p^2)` recurrence.
+/// A point uses the expansion about the nearer end of its span, so `|y|` is
+/// at most 1/2 and, at a knot, `y = 0` and the values are exactly those of
+/// the recurrence there (a clamped end interpolates exactly). Evaluating all
+/// `MAXK` functions is then `MAXK - 1` fused multiply-adds of one SIMD vector
+/// (Horner), with no division and no data-dependent branch, instead of the
+/// `O(p^2)` recurrence.
+///
+/// In the span's scale the coefficients of a function bounded by 1 on the
+/// span are bounded by a constant (48 for a cubic: Markov's inequality, the
+/// shifted Chebyshev polynomial), whatever `h` is, so nothing overflows or
+/// underflows: they are computed on the local knots mapped by
+/// `(k - knots[s + e]) / h`. A span shorter than 2^-1000 or longer than
+/// 2^1000 (where `1 / h` would lose bits), or coefficients that come out
+/// beyond that bound or not finite, make the whole direction [`ok`](Self::ok)
+/// false, and such a spline takes the general kernels.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub(crate) struct PowerForm {
     coef: Vec<f64>,
     origin: Vec<f64>,
     mid: Vec<f64>,
+    inv_h: Vec<f64>,
+    /// Every span's table is accurate: the fixed-degree kernels may use it.
+    pub(super) ok: bool,
 }
+
+/// Spans whose power form is used: `2^-1000 <= h <= 2^1000`.
+const H_MIN: f64 = 9.332636185032189e-302; // 2^-1000
+const H_MAX: f64 = 1.0715086071862673e301; // 2^1000
+/// Bound on the power-form coefficients of a basis function of degree <= 3 in
+/// its span's scale (48 in exact arithmetic), with room for rounding.
+const COEF_MAX: f64 = 64.0;
 
 impl PowerForm {
     /// The table for `n` control points of degree `p` (empty for `p >= MAXK`).
@@ -108,31 +128,53 @@ impl PowerForm {
         let mut coef = vec![0.0; spans * 2 * MAXK * MAXK];
         let mut origin = vec![0.0; spans * 2];
         let mut mid = vec![f64::INFINITY; spans];
+        let mut inv_h = vec![0.0; spans];
+        let mut ok = true;
         let mut scratch = BasisScratch::new(p);
         let mut ders = vec![0.0; (p + 1) * (p + 1)];
+        let mut local = vec![0.0; 2 * p + 2];
         for k in 0..spans {
             let span = k + p;
             let (a, b) = (knots[span], knots[span + 1]);
             if !(a < b) {
                 continue; // an empty span is never the span of a parameter
             }
-            mid[k] = a + 0.5 * (b - a);
+            let h = b - a;
+            if !(H_MIN..=H_MAX).contains(&h) {
+                ok = false;
+                continue;
+            }
+            mid[k] = a + 0.5 * h;
+            inv_h[k] = 1.0 / h;
             for (e, t0) in [a, b].into_iter().enumerate() {
                 origin[2 * k + e] = t0;
-                ders_basis_funs(knots, span, p, t0, p, &mut scratch, &mut ders);
                 let c = &mut coef[(2 * k + e) * MAXK * MAXK..(2 * k + e + 1) * MAXK * MAXK];
+                // values at the end from the knots as given (exactly the
+                // recurrence's), the derivatives in the span's scale
+                ders_basis_funs(knots, span, p, t0, 0, &mut scratch, &mut ders);
+                c[..=p].copy_from_slice(&ders[..=p]);
+                for (l, &kn) in local.iter_mut().zip(&knots[span - p..=span + p + 1]) {
+                    *l = (kn - t0) / h;
+                }
+                ders_basis_funs(&local, p, p, 0.0, p, &mut scratch, &mut ders);
                 let mut factorial = 1.0;
-                for m in 0..=p {
-                    if m > 0 {
-                        factorial *= m as f64;
-                    }
+                for m in 1..=p {
+                    factorial *= m as f64;
                     for i in 0..=p {
-                        c[m * MAXK + i] = ders[m * (p + 1) + i] / factorial;
+                        let v = ders[m * (p + 1) + i] / factorial;
+                        ok &= v.abs() <= COEF_MAX; // false for NaN too
+                        c[m * MAXK + i] = v;
                     }
                 }
             }
         }
-        Self { coef, origin, mid }
+        Self {
+            coef,
+            origin,
+            mid,
+            inv_h,
+            ok,
+        }
     }
 
     /// The `MAXK` basis values (zeros after the `p + 1` non-zero ones) of
@@ -140,13 +182,13 @@ impl PowerForm {
     #[inline(always)]
     fn eval(&self, k: usize, t: f64) -> [f64; MAXK] {
         let e = 2 * k + usize::from(t > self.mid[k]);
-        let x = t - self.origin[e];
+        let y = (t - self.origin[e]) * self.inv_h[k];
         let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
         let mut b = [0.0; MAXK];
         b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
         for m in (0..MAXK - 1).rev() {
             for i in 0..MAXK {
-                b[i] = fma(b[i], x, c[m * MAXK + i]);
+                b[i] = fma(b[i], y, c[m * MAXK + i]);
             }
         }
         b
@@ -158,16 +200,20 @@ impl PowerForm {
     #[inline(always)]
     fn eval_d(&self, k: usize, t: f64) -> ([f64; MAXK], [f64; MAXK]) {
         let e = 2 * k + usize::from(t > self.mid[k]);
-        let x = t - self.origin[e];
+        let inv_h = self.inv_h[k];
+        let y = (t - self.origin[e]) * inv_h;
         let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
         let mut b = [0.0; MAXK];
         b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
         let mut d = [0.0; MAXK];
         for m in (0..MAXK - 1).rev() {
             for i in 0..MAXK {
-                d[i] = fma(d[i], x, b[i]);
-                b[i] = fma(b[i], x, c[m * MAXK + i]);
+                d[i] = fma(d[i], y, b[i]);
+                b[i] = fma(b[i], y, c[m * MAXK + i]);
             }
+        }
+        for di in &mut d {
+            *di *= inv_h; // d/dt = (d/dy) / h
         }
         (b, d)
     }
@@ -175,7 +221,11 @@ impl PowerForm {
 
 /// Whether [`value_rows`] serves this spline.
 pub(super) fn fits(s: &TensorSpline) -> bool {
-    s.stride <= 4 && s.dirs.iter().all(|d| d.degree < MAXK)
+    s.stride <= 4
+        && s
+            .dirs
+            .iter()
+            .all(|d| d.degree == 0 || (d.degree < MAXK && d.poly.ok))
 }
 
 /// Calls `$kernel::<C, KW, T>(s, p, o)` with the stride `C` and the w-width
