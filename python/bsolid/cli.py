@@ -1,22 +1,53 @@
 """The ``bsolid`` command line (``bsolid --help``, ``bsolid COMMAND --help``).
 
-Commands: ``info FILE``, ``render FILE -o OUT``, ``export FILE -o OUT``,
+Commands: ``info FILE...``, ``render FILE -o OUT``, ``export FILE -o OUT``,
 ``convert IN OUT``, ``paper --out DIR``, ``examples --out DIR``, ``demo``.
-Bad input or a bad file: a one-line message on stderr and exit code 2, no
-traceback. Long work shows a progress bar on a terminal, nothing in a pipe.
+
+Exit codes: 0 done; 1 nothing useful could be written (an export whose mesh
+is empty) or out of memory; 2 bad input, a bad file or a missing optional
+dependency; 130 interrupted (Ctrl-C); 141 the reader of the output went away
+(``bsolid info x.json | head -1``), quietly, as for the C tools that SIGPIPE
+ends. Every failure is one line on stderr, never a traceback. Long work shows
+a progress bar on a terminal, nothing in a pipe.
+
+Numbers are checked before any work starts: plot points are counts from 2 to
+:data:`MAX_PLOT_POINTS` per direction and at most :data:`MAX_SAMPLES` in all;
+image sides are at most :data:`MAX_IMAGE_SIDE` pixels. (The library has its
+own limits on sizes, for the Python user; these are the command line's.)
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 
-__all__ = ["main"]
+__all__ = ["main", "MAX_PLOT_POINTS", "MAX_SAMPLES", "MAX_IMAGE_SIDE"]
+
+#: Largest ``--plot-points`` count in one direction.
+MAX_PLOT_POINTS = 100_000
+#: Largest number of samples of one spline (the product of its plot points over its directions).
+MAX_SAMPLES = 10_000_000
+#: Largest image width or height in pixels.
+MAX_IMAGE_SIDE = 10_000
+
+#: The optional module each mesh format needs (both in the extra ``bsolid[io]``).
+_MESH_WRITERS = {".vtu": "meshio", ".vtk": "meshio", ".stl": "meshio", ".obj": "meshio", ".ply": "meshio", ".off": "meshio",
+                 ".glb": "trimesh", ".gltf": "trimesh"}
+_FORMAT_NAMES = {"bsolid": "bsolid JSON", "geomdl": "geomdl JSON", "splinepy": "splinepy JSON", "wl": "Wolfram text"}
 
 
 class UsageError(ValueError):
     """A user mistake on the command line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser with its errors on one line (``bsolid render: argument
+    --size: ...``) instead of the usage text and then the error."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
 
 class _Progress:
@@ -37,42 +68,180 @@ class _Progress:
         self.stream.flush()
 
 
-def _read(path, index=None):
+# ----- argument types: ranges checked while parsing, before any work ----------------------
+
+
+def _numbers(text, kind):
+    parts = text.replace(",", " ").split()
+    if not parts:
+        raise argparse.ArgumentTypeError(f"numbers separated by commas are needed, got {text!r}")
+    try:
+        return [kind(x) for x in parts]
+    except (ValueError, OverflowError):
+        what = "whole numbers" if kind is int else "numbers"
+        raise argparse.ArgumentTypeError(f"{what} separated by commas are needed, got {text!r}") from None
+
+
+def _plot_points(text):
+    """One count, or one per direction (u,v or u,v,w), each from 2 to MAX_PLOT_POINTS."""
+    counts = _numbers(text, int)
+    if len(counts) > 3:
+        raise argparse.ArgumentTypeError(f"one count or one per direction (at most 3) is needed, got {len(counts)}")
+    for c in counts:
+        if not 2 <= c <= MAX_PLOT_POINTS:
+            raise argparse.ArgumentTypeError(f"each count must be from 2 to {MAX_PLOT_POINTS}, got {c}")
+    return counts
+
+
+def _image_size(text):
+    size = _numbers(text, int)
+    if len(size) != 2:
+        raise argparse.ArgumentTypeError(f"2 numbers (width, height) are needed, got {len(size)}")
+    for c in size:
+        if not 16 <= c <= MAX_IMAGE_SIDE:
+            raise argparse.ArgumentTypeError(f"width and height must be from 16 to {MAX_IMAGE_SIDE} pixels, got {c}")
+    return size
+
+
+def _view_point(text):
+    vp = _numbers(text, float)
+    if len(vp) != 3:
+        raise argparse.ArgumentTypeError(f"3 numbers are needed, got {len(vp)}")
+    if not all(math.isfinite(x) for x in vp) or not any(vp):
+        raise argparse.ArgumentTypeError(f"3 finite numbers, not all zero, are needed, got {text!r}")
+    return vp
+
+
+def _opacity(text):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a number in [0, 1] is needed, got {text!r}") from None
+    if not 0 <= x <= 1:  # NaN fails too
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text}")
+    return x
+
+
+# ----- reading and choosing items -------------------------------------------------------------
+
+
+def _read(path):
+    """The entries (name, spline, metadata) of any file bsolid reads. A bsolid
+    JSON file keeps its names and metadata; the peers' formats and Wolfram text
+    have none. The file's own metadata is the ``metadata`` attribute of the list
+    when io's ``load_model`` provides it."""
     from . import io
 
-    items = io.read_any(path)
-    if index is not None:
-        if not 0 <= index < len(items):
-            raise UsageError(f"--item {index} is out of range: {path} holds {len(items)} spline(s)")
-        return [items[index]]
-    return items
+    if os.path.splitext(str(path))[1].lower() not in (".wl", ".m", ".txt"):
+        try:
+            return io.load_model(path)
+        except io.FileFormatError:
+            pass  # not bsolid JSON, or a broken one: read_any tells the formats apart and says what is wrong
+    return [io.Entry(None, s) for s in io.read_any(path)]
 
 
-def _triple(text, name, kind=float):
+def _label(entries, k):
+    name = entries[k].name
+    return repr(name) if name is not None else f"item {k}"
+
+
+def _names(entries):
+    return ", ".join(_label(entries, k) for k in range(len(entries)))
+
+
+def _pick(entries, item, path):
+    """The index of ``--item`` (a stored name, else an index from 0)."""
+    hits = [k for k, e in enumerate(entries) if e.name == item]
+    if len(hits) == 1:
+        return hits[0]
+    if hits:
+        raise UsageError(f"--item {item!r}: {path} holds {len(hits)} splines of that name (items {', '.join(map(str, hits))}): give the index")
     try:
-        vals = [kind(x) for x in text.replace(",", " ").split()]
+        k = int(item)
     except ValueError:
-        raise UsageError(f"{name} must be numbers separated by commas, got {text!r}") from None
-    return vals
+        raise UsageError(f"no item {item!r} in {path}: it holds {_names(entries)}") from None
+    if not 0 <= k < len(entries):
+        raise UsageError(f"--item {k} is out of range: {path} holds {len(entries)} spline(s), items 0 to {len(entries) - 1} ({_names(entries)})")
+    return k
 
 
-def _cmd_info(args):
+def _choose(entries, items, path):
+    return list(range(len(entries))) if not items else [_pick(entries, it, path) for it in items]
+
+
+def _described(entries, chosen):
+    if len(chosen) == 1:
+        return _label(entries, chosen[0])
+    return f"{len(chosen)} splines: {', '.join(_label(entries, k) for k in chosen)}"
+
+
+def _counts_for(s, counts):
+    """``--plot-points`` for spline ``s``, refused above MAX_SAMPLES samples in all."""
+    if counts is None:
+        return None
+    from .splines import BSplineCurve, BSplineSolid
+
+    nd = s._NDIR
+    kind = "curve" if isinstance(s, BSplineCurve) else ("solid" if isinstance(s, BSplineSolid) else "surface")
+    if len(counts) not in (1, nd):
+        raise UsageError(f"--plot-points needs 1{'' if nd == 1 else f' or {nd}'} count(s) for a {kind}, got {len(counts)}")
+    full = counts * nd if len(counts) == 1 else counts
+    total = math.prod(full)
+    if total > MAX_SAMPLES:
+        raise UsageError(f"--plot-points {' x '.join(map(str, full))} makes {total} samples, more than the command line's limit of {MAX_SAMPLES}")
+    return full[0] if nd == 1 else list(full)
+
+
+# ----- commands -----------------------------------------------------------------------------------
+
+
+def _short_json(obj, limit=200):
+    import json
+
+    text = json.dumps(obj, ensure_ascii=False, default=str)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _info_one(entries):
     import numpy as np
 
     from .splines import BSplineSolid
 
-    for k, s in enumerate(_read(args.file)):
-        print(f"[{k}] {s!r}")
+    meta = getattr(entries, "metadata", None)
+    if meta:
+        print(f"metadata {_short_json(meta)}")
+    for k, e in enumerate(entries):
+        s = e.spline
+        print(f"[{k}] {e.name}: {s!r}" if e.name is not None else f"[{k}] {s!r}")
+        if e.metadata:
+            print(f"    metadata {_short_json(e.metadata)}")
         nd = s._NDIR
         degs = [s.degree] if nd == 1 else s.degree
         kn = [s.knots] if nd == 1 else s.knots
         for d in range(nd):
             print(f"    {'uvw'[d]}: degree {degs[d]}, {len(kn[d])} knots {np.array2string(np.asarray(kn[d]), precision=4, max_line_width=200, threshold=12)}")
         if isinstance(s, BSplineSolid) and s.dim == 3:
-            rep = s.validity_report()
-            print(f"    volume {s.volume():.12g}, centroid {np.array2string(s.centroid(), precision=6)}")
-            print(f"    {str(rep).splitlines()[0]}")
-    return 0
+            try:
+                print(f"    volume {s.volume():.12g}, centroid {np.array2string(s.centroid(), precision=6)}")
+                print(f"    {str(s.validity_report()).splitlines()[0]}")
+            except ValueError as exc:  # a valid file whose solid the analysis cannot handle
+                print(f"    volume and validity not computed: {_first_line(exc)}")
+
+
+def _cmd_info(args):
+    rc = 0
+    for path in args.file:
+        if len(args.file) > 1:
+            print(f"{path}:")
+        try:
+            entries = _read(path)
+        except (ValueError, OSError) as exc:  # report it, go on with the other files
+            sys.stdout.flush()
+            _error("info", _first_line(exc))
+            rc = 2
+            continue
+        _info_one(entries)
+    return rc
 
 
 def _style(args):
@@ -80,8 +249,6 @@ def _style(args):
     if args.color:
         style["color"] = args.color
     if args.opacity is not None:
-        if not 0 <= args.opacity <= 1:
-            raise UsageError(f"--opacity must be in [0, 1], got {args.opacity}")
         style["opacity"] = args.opacity
     return style
 
@@ -89,56 +256,97 @@ def _style(args):
 def _cmd_render(args):
     from . import plot
 
-    items = _read(args.file, args.item)
-    vp = _triple(args.view_point, "--view-point")
-    if len(vp) != 3:
-        raise UsageError(f"--view-point needs 3 numbers, got {len(vp)}")
-    size = _triple(args.size, "--size", int)
-    if len(size) != 2:
-        raise UsageError(f"--size needs 2 numbers (width, height), got {len(size)}")
-    pp = None if args.plot_points is None else _triple(args.plot_points, "--plot-points", int)
-    scene = plot.Scene(view_point=vp, boxed=args.boxed, axes=args.axes, image_size=size)
-    for s in items:
+    if args.backend == "pyvista":
+        from . import _extras
+
+        _extras.require("pyvista", "vtk", "render --backend pyvista")
+    entries = _read(args.file)
+    chosen = _choose(entries, args.item, args.file)
+    counts = [_counts_for(entries[k].spline, args.plot_points) for k in chosen]
+    scene = plot.Scene(view_point=args.view_point, boxed=args.boxed, axes=args.axes, image_size=args.size)
+    for k, pp in zip(chosen, counts):
+        s = entries[k].spline
         if args.lattice:
             scene.add(plot.Lattice(s))
-        scene.add(s, plot_points=None if pp is None else (pp[0] if len(pp) == 1 else pp), cells=args.cells, **_style(args))
-    scene.save(args.output)
-    print(f"wrote {args.output}")
+        scene.add(s, plot_points=pp, cells=args.cells, **_style(args))
+    scene.save(args.output, backend=args.backend)
+    print(f"wrote {args.output}: {_described(entries, chosen)}")
     return 0
 
 
 def _cmd_export(args):
-    from . import io
+    from . import _extras, io
+    from .mesh import HexMesh
+    from .splines import BSplineCurve
 
-    items = _read(args.file, args.item if args.item is not None else 0)
-    pp = None if args.plot_points is None else _triple(args.plot_points, "--plot-points", int)
-    io.export_mesh(items[0], args.output, plot_points=None if pp is None else (pp[0] if len(pp) == 1 else pp))
-    print(f"wrote {args.output}")
+    ext = os.path.splitext(str(args.output))[1].lower()
+    if ext not in _MESH_WRITERS:
+        raise UsageError(f"path must end in .vtu, .vtk, .stl, .obj, .ply, .off, .glb or .gltf, got {args.output!r}")
+    _extras.require(_MESH_WRITERS[ext], "io", f"writing {ext}")
+    entries = _read(args.file)
+    if args.item is not None:
+        k = _pick(entries, args.item, args.file)
+    elif len(entries) == 1:
+        k = 0
+    else:
+        raise UsageError(f"{args.file} holds {len(entries)} splines ({_names(entries)}): choose one with --item NAME or --item INDEX")
+    s, label = entries[k].spline, _label(entries, k)
+    if isinstance(s, BSplineCurve):
+        raise UsageError(f"{label} is a curve: export writes the meshes of surfaces and solids")
+    mesh = s.mesh(_counts_for(s, args.plot_points))
+    if ext in (".vtu", ".vtk"):
+        count, what = len(mesh.cells), ("hexahedra" if isinstance(mesh, HexMesh) else "quads")
+    else:
+        count, what = len(mesh.boundary(triangles=True) if isinstance(mesh, HexMesh) else mesh.triangles()), "triangles"
+    if count == 0:
+        _error("export", f"nothing written: the mesh of {label} has no {what}, so {args.output} would be empty")
+        return 1
+    io.export_mesh(mesh, args.output)
+    print(f"wrote {args.output}: {label}, {count} {what}")
     return 0
 
 
 def _cmd_convert(args):
+    import numpy as np
+
     from . import io, wl
     from ._files import atomic_write
 
-    items = _read(args.input)
     to = args.to
     if to is None:
         ext = os.path.splitext(args.output)[1].lower()
         to = {".json": "bsolid", ".wl": "wl", ".m": "wl"}.get(ext)
         if to is None:
             raise UsageError(f"cannot tell the target format of {args.output!r}: give --to bsolid|geomdl|splinepy|wl")
+    entries = _read(args.input)
+    file_meta = getattr(entries, "metadata", None)
+    chosen = _choose(entries, args.item, args.input)
+    closed = [k for k in chosen if np.any(entries[k].spline.closed)]
+    if closed and to in ("geomdl", "splinepy") and not args.clamp:
+        raise UsageError(f"{to} has no closed (periodic) splines, and {', '.join(_label(entries, k) for k in closed)} "
+                         f"{'is' if len(closed) == 1 else 'are'} closed: give --clamp to write clamped copies (the same geometry, open knot vectors)")
+    out = []
+    for k in chosen:
+        e = entries[k]
+        s = e.spline.clamped() if args.clamp and k in closed else e.spline
+        out.append(io.Entry(e.name, s, e.metadata))
     if to == "bsolid":
-        io.save(args.output, items)
+        io.save(args.output, out, metadata=file_meta)
     elif to == "geomdl":
-        io.write_geomdl(args.output, items)
+        io.write_geomdl(args.output, out)
     elif to == "splinepy":
-        io.write_splinepy(args.output, items)
+        io.write_splinepy(args.output, out)
     elif to == "wl":
-        if len(items) != 1:
-            raise UsageError("Wolfram text holds one mesh: give a file with one spline")
-        atomic_write(args.output, (wl.dumps(items[0]) + "\n").encode())
-    print(f"wrote {args.output} ({to})")
+        if len(out) != 1:
+            raise UsageError(f"Wolfram text holds one mesh, and {args.input} holds {len(out)} splines ({_names(entries)}): choose one with --item")
+        atomic_write(args.output, (wl.dumps(out[0].spline) + "\n").encode())
+    if to != "bsolid":
+        lost = [w for w, has in (("names", any(e.name is not None for e in out)),
+                                 ("metadata", bool(file_meta) or any(e.metadata for e in out))) if has]
+        if lost:
+            _error("convert", f"note: {_FORMAT_NAMES[to]} holds no {' or '.join(lost)}, so {args.output} has the splines without their {' and '.join(lost)}")
+    clamped = f"; clamped copies of {', '.join(_label(entries, k) for k in closed)}" if args.clamp and closed else ""
+    print(f"wrote {args.output} ({to}{clamped})")
     return 0
 
 
@@ -175,61 +383,139 @@ def _cmd_demo(args):
     return paper.main()
 
 
+def _version():
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        return version("bsolid")
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        from . import __version__
+
+        return __version__
+
+
+_EPILOG = """exit codes: 0 done; 1 nothing written (an empty mesh) or out of memory; 2 bad input, a bad file
+or a missing optional dependency; 130 interrupted; 141 the reader of the output went away"""
+
+_PLOT_POINTS_HELP = f"samples per direction: one count or u,v,w, each from 2 to {MAX_PLOT_POINTS}, at most {MAX_SAMPLES} in all (default: by the knot spans)"
+_FILE_HELP = "a bsolid, geomdl or splinepy JSON file, or Wolfram text (.wl, .m)"
+
+
 def _parser():
-    p = argparse.ArgumentParser(prog="bsolid", description="B-spline and NURBS solids: information, pictures, meshes, conversions and the paper's examples.")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    i = sub.add_parser("info", help="kind, degrees, knots, domain, volume and validity of the splines in FILE")
-    i.add_argument("file", help="a bsolid, geomdl or splinepy JSON file, or Wolfram text (.wl, .m)")
+    p = _Parser(prog="bsolid", description="B-spline and NURBS solids: information, pictures, meshes, conversions and the paper's examples.",
+                                epilog=_EPILOG)
+    p.add_argument("--version", action="version", version=f"bsolid {_version()}", help="print the version of bsolid and exit")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", help="one of the commands below; bsolid COMMAND --help for its options")
+    i = sub.add_parser("info", help="names, kinds, degrees, knots, domain, volume and validity of the splines in each FILE")
+    i.add_argument("file", nargs="+", metavar="FILE", help=_FILE_HELP + "; several files are listed one after the other")
     i.set_defaults(func=_cmd_info)
-    r = sub.add_parser("render", help="draw FILE to a PNG, SVG or PDF")
-    r.add_argument("file")
-    r.add_argument("-o", "--output", required=True, help="OUT.png, OUT.svg or OUT.pdf")
-    r.add_argument("--item", type=int, help="draw only this spline of a model (from 0)")
-    r.add_argument("--plot-points", help="samples per direction: one count or u,v,w")
-    r.add_argument("--view-point", default="1.3,-2.4,2", help="Mathematica's ViewPoint (default 1.3,-2.4,2)")
+    r = sub.add_parser("render", help="draw the splines of FILE to a PNG, SVG or PDF",
+                       description="Draw the splines of FILE (all of them, or those chosen with --item) to a picture.")
+    r.add_argument("file", metavar="FILE", help=_FILE_HELP)
+    r.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.png, OUT.svg or OUT.pdf")
+    r.add_argument("--item", action="append", metavar="NAME|INDEX",
+                   help="draw only this spline of a model, by its stored name or its index from 0 (repeat it for several; default: all)")
+    r.add_argument("--plot-points", type=_plot_points, metavar="N|U,V,W", help=_PLOT_POINTS_HELP)
+    r.add_argument("--view-point", type=_view_point, metavar="X,Y,Z", default=[1.3, -2.4, 2.0], help="Mathematica's ViewPoint x,y,z (default 1.3,-2.4,2)")
     r.add_argument("--lattice", action="store_true", help="draw the control lattice (the paper's Meshing)")
     r.add_argument("--cells", action="store_true", help="draw every cell, as MakePolyhedrons does")
     r.add_argument("--color", help="face colour (a matplotlib colour name or #rrggbb)")
-    r.add_argument("--opacity", type=float, help="face opacity in [0, 1]")
+    r.add_argument("--opacity", type=_opacity, help="face opacity in [0, 1]")
     r.add_argument("--boxed", action=argparse.BooleanOptionalAction, default=True, help="draw the bounding box (Boxed)")
     r.add_argument("--axes", action="store_true", help="draw axes")
-    r.add_argument("--size", default="720,560", help="image size in pixels, width,height")
+    r.add_argument("--size", type=_image_size, metavar="W,H", default=[720, 560], help=f"image size in pixels, width,height, each from 16 to {MAX_IMAGE_SIDE} (default 720,560)")
+    r.add_argument("--backend", choices=["matplotlib", "pyvista"], default="matplotlib",
+                   help="matplotlib (default) or pyvista (PNG only; needs pip install bsolid[vtk])")
     r.set_defaults(func=_cmd_render)
-    e = sub.add_parser("export", help="write the mesh of a spline: .vtu/.vtk hexahedra, .stl/.obj/.ply/.off/.glb boundary")
-    e.add_argument("file")
-    e.add_argument("-o", "--output", required=True)
-    e.add_argument("--item", type=int, help="the spline of a model to export (default 0)")
-    e.add_argument("--plot-points", help="samples per direction: one count or u,v,w")
+    e = sub.add_parser("export", help="write the mesh of a spline: .vtu/.vtk hexahedra, .stl/.obj/.ply/.off/.glb boundary",
+                       description="Write the mesh of one spline of FILE. A file of several splines needs --item; a mesh with "
+                                   "nothing to write (no cells, or an empty boundary) writes no file and exits with code 1.")
+    e.add_argument("file", metavar="FILE", help=_FILE_HELP)
+    e.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.vtu or OUT.vtk (hexahedra with point data), or OUT.stl, .obj, .ply, .off, .glb, .gltf (boundary triangles)")
+    e.add_argument("--item", metavar="NAME|INDEX", help="the spline to export, by its stored name or its index from 0 (needed when FILE holds several)")
+    e.add_argument("--plot-points", type=_plot_points, metavar="N|U,V,W", help=_PLOT_POINTS_HELP)
     e.set_defaults(func=_cmd_export)
-    c = sub.add_parser("convert", help="convert between bsolid JSON, geomdl JSON, splinepy JSON and Wolfram text")
-    c.add_argument("input")
-    c.add_argument("output")
-    c.add_argument("--to", choices=["bsolid", "geomdl", "splinepy", "wl"], help="target format (default by extension)")
+    c = sub.add_parser("convert", help="convert between bsolid JSON, geomdl JSON, splinepy JSON and Wolfram text",
+                       description="Convert a file of splines. To bsolid JSON the names and metadata are kept; geomdl and "
+                                   "splinepy JSON and Wolfram text hold none (a note on stderr says what was left out). "
+                                   "geomdl and splinepy have no closed splines: --clamp writes clamped copies of them.")
+    c.add_argument("input", metavar="IN", help="the file to read: " + _FILE_HELP)
+    c.add_argument("output", metavar="OUT", help="the file to write (.json is bsolid JSON unless --to says otherwise; .wl and .m Wolfram text)")
+    c.add_argument("--to", choices=["bsolid", "geomdl", "splinepy", "wl"], help="target format (default by the extension of OUTPUT)")
+    c.add_argument("--clamp", action="store_true", help="write closed (periodic) splines as clamped copies with open knot vectors, the same geometry")
+    c.add_argument("--item", action="append", metavar="NAME|INDEX", help="convert only this spline, by name or index (repeat it for several; default: all)")
     c.set_defaults(func=_cmd_convert)
     pa = sub.add_parser("paper", help="write Figures 1-9 of the paper and an index.html gallery")
-    pa.add_argument("--out", required=True, help="output folder (created if missing)")
+    pa.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     pa.add_argument("--format", default="png", choices=["png", "svg", "pdf"], help="picture format (default png)")
     pa.set_defaults(func=_cmd_paper)
     ex = sub.add_parser("examples", help="write the paper's models as bsolid JSON files")
-    ex.add_argument("--out", required=True)
+    ex.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     ex.set_defaults(func=_cmd_examples)
     d = sub.add_parser("demo", help="print the summary of the paper's examples")
     d.set_defaults(func=_cmd_demo)
     return p
 
 
-def main(argv=None) -> int:
+# ----- errors and exit codes ---------------------------------------------------------------------
+
+
+def _first_line(exc):
+    text = str(exc)
+    return text.splitlines()[0] if text.strip() else type(exc).__name__
+
+
+def _error(command, msg):
+    print(f"bsolid {command}: {msg}", file=sys.stderr)
+
+
+def _run(argv):
     parser = _parser()
     try:
         args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse printed its message (or --help)
-        return int(exc.code or 0)
+    except SystemExit as exc:  # argparse printed its message (or --help, --version)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
         return args.func(args)
-    except (ValueError, TypeError, OSError, ImportError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"bsolid {args.command}: {msg}", file=sys.stderr)
+    except BrokenPipeError:
+        raise
+    except MemoryError as exc:
+        pp = getattr(args, "plot_points", None)
+        asked = f" (--plot-points {','.join(map(str, pp))})" if pp else ""
+        _error(args.command, f"out of memory: {_first_line(exc) if str(exc) else 'the request is too large for this machine'}{asked}")
+        return 1
+    except ModuleNotFoundError as exc:
+        from . import _extras
+
+        msg = _first_line(exc)
+        top = (exc.name or "").split(".")[0]
+        if top in _extras.EXTRAS and "pip install" not in msg:
+            msg = _extras.message(top)
+        _error(args.command, msg)
         return 2
+    except (ValueError, TypeError, OSError, ImportError) as exc:
+        _error(args.command, _first_line(exc))
+        return 2
+
+
+def main(argv=None) -> int:
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
+    try:
+        rc = _run(argv)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler, not at the interpreter's exit
+        return rc
+    except KeyboardInterrupt:
+        print("bsolid: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # Python's advice (signal docs, "Note on SIGPIPE"): point stdout at devnull so that
+        # the interpreter's last flush does not fail again.
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):  # stdout is not a file (captured in tests)
+            pass
+        return 141
 
 
 if __name__ == "__main__":
