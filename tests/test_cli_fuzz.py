@@ -8,12 +8,14 @@ that every path a run reads or writes is relative and lands there. Random text h
 and no '.', so it cannot name a path outside it. Two things are shrunk for a
 short time budget and nothing else: the command line's sample limit (the logic
 is the same, the meshes are small) and ``paper`` (9 figures, 7 s), which the
-test replaces by a stub after its arguments are parsed.
+test replaces by a stub after its arguments are parsed. pyvista counts as not
+installed, so that ``--backend pyvista`` never opens a VTK window.
 """
 
 import contextlib
 import io
 import os
+import sys
 
 import numpy as np
 import pytest
@@ -144,6 +146,7 @@ def test_any_command_line_gives_an_exit_code(folder, argv):
     with contextlib.chdir(folder), pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         mp.setattr(cli, "MAX_SAMPLES", 20_000)
         mp.setattr(paper, "figures", _paper_stub)
+        mp.setitem(sys.modules, "pyvista", None)  # --backend pyvista: the missing-extra path everywhere (no VTK window headless)
         try:
             rc = cli.main(argv)
         except SystemExit as exc:
