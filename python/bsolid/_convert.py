@@ -46,14 +46,27 @@ def as_float_array(x, name: str) -> np.ndarray:
     raise TypeError(f"{name} must hold real numbers, got an array of dtype {a.dtype}")
 
 
-def as_int(x, name: str) -> int:
-    """`x` as a Python int (an int, a numpy integer); bool and float are a TypeError."""
+INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
+
+
+def as_int(x, name: str, minimum=None) -> int:
+    """`x` as a Python int (an int, a numpy integer); bool and float are a TypeError.
+
+    Integers outside int64, or below ``minimum``, are a ValueError naming
+    ``name`` (the core takes 64-bit integers; Python's OverflowError would
+    name neither the argument nor the rule).
+    """
     if isinstance(x, (bool, np.bool_)):
         raise TypeError(f"{name} must be an integer, got bool {x!r}")
     try:
-        return operator.index(x)
+        v = operator.index(x)
     except TypeError:
         raise TypeError(f"{name} must be an integer, got {type(x).__name__} {x!r}") from None
+    if minimum is not None and v < minimum:
+        raise ValueError(f"{name} must be an integer of at least {minimum}, got {v}")
+    if not INT64_MIN <= v <= INT64_MAX:
+        raise ValueError(f"{name} must be an integer in [-2**63, 2**63), got {v}")
+    return v
 
 
 def as_bool(x, name: str) -> bool:

@@ -260,7 +260,7 @@ class _TensorProduct:
         nd = self._NDIR
         if plot_points is None:
             return [None] * nd
-        return per_direction(plot_points, nd, "plot_points", scalar=lambda v, n: None if v is None else as_int(v, n))
+        return per_direction(plot_points, nd, "plot_points", scalar=lambda v, n: None if v is None else as_int(v, n, minimum=0))
 
     # ----- refinement (geometry unchanged) --------------------------------
     def _direction(self, direction):
@@ -466,7 +466,7 @@ class BSplineCurve(_TensorProduct):
         """Points along the curve, (N, dim): ``plot_points`` equally spaced
         parameters, or by default every knot plus a few samples (``per_span``)
         in every span, by the same rule as :meth:`BSplineSurface.mesh`."""
-        ps = None if per_span is None else as_int(per_span, "per_span")
+        ps = None if per_span is None else as_int(per_span, "per_span", minimum=0)
         (t,) = self._s.sample_parameters(self._counts(plot_points), ps)
         return self.evaluate(t)
 
@@ -601,7 +601,7 @@ class BSplineSolid(_TensorProduct):
             extra = 6 if self.rational else 0
             nq = [2 * p + 1 + extra for p in self.degree]
         else:
-            nq = [as_int(k, "points_per_span") for k in np.broadcast_to(np.asarray(points_per_span, dtype=object), (3,))]
+            nq = [as_int(k, "points_per_span", minimum=0) for k in np.broadcast_to(np.asarray(points_per_span, dtype=object), (3,))]
             if min(nq) < 1:
                 raise ValueError(f"points_per_span must be at least 1, got {nq}")
         return self._s.quadrature(nq)
@@ -627,7 +627,7 @@ class BSplineSolid(_TensorProduct):
         vanishes on the cell boundary, like a collapsed axis or pole)."""
         from .analysis import ValidityReport
 
-        return ValidityReport.from_cells(self._s.cell_jacobians(as_int(samples, "samples")), self)
+        return ValidityReport.from_cells(self._s.cell_jacobians(as_int(samples, "samples", minimum=0)), self)
 
     def is_valid(self) -> bool:
         """True when no knot-span cell is folded (see :meth:`validity_report`)."""

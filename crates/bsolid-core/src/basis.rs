@@ -303,6 +303,7 @@ pub fn basis_function(
             degree,
         });
     }
+    crate::limits::check_degree("", degree)?;
     if deriv < 0 {
         return Err(Error::Deriv {
             reason: "must be a non-negative integer".into(),

@@ -191,6 +191,24 @@ pub enum Error {
         /// Where, e.g. `params[3]`.
         at: String,
     },
+    /// A request whose size is above the limit of [`crate::limits`].
+    #[error("{param}: {what} would need {} bytes, above the limit of {limit} bytes (bsolid.set_limits(max_bytes=...) or BSOLID_MAX_BYTES raises it)", Num(*bytes))]
+    TooLarge {
+        /// The user's argument that sets the size.
+        param: String,
+        /// What would be made, e.g. `the result (1000000 x 3 values)`.
+        what: String,
+        /// Its size in bytes (infinite when it overflows an integer).
+        bytes: f64,
+        /// The limit in bytes.
+        limit: usize,
+    },
+    /// An allocation below the limit that the system refused.
+    #[error("out of memory: {} bytes could not be allocated", Num(*bytes))]
+    OutOfMemory {
+        /// The size asked for.
+        bytes: f64,
+    },
     /// Anything else, with the argument named.
     #[error("{param} {message}")]
     Invalid {

@@ -161,6 +161,10 @@ fn check_counts(n: i64, degree: i64) -> Result<(usize, usize)> {
             degree,
         });
     }
+    crate::limits::check_degree("", degree)?;
+    if n > 0 {
+        crate::limits::check("n", "the knot vector", &[n as usize, 2], 8)?;
+    }
     if n < degree + 1 {
         return Err(Error::DegreeTooHigh {
             dir: String::new(),

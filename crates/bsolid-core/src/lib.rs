@@ -22,6 +22,7 @@ pub mod analysis;
 pub mod basis;
 pub mod error;
 pub mod knots;
+pub mod limits;
 pub mod mesh;
 pub mod ops;
 mod refine;

@@ -214,6 +214,14 @@ impl TensorSpline {
         // slab of the net: run it once on the identity (each "point" a unit row),
         // which gives its matrix, then apply that matrix along the axis.
         let dir = &self.dirs[axis];
+        // the operator's matrix: about the net's extent along the axis squared
+        // (a closed direction is unrolled over a few periods)
+        crate::limits::check(
+            &format!("{}-direction", DIRECTION_NAMES[axis]),
+            "the refinement operator (control points along it, squared)",
+            &[dir.n_net() + 4 * (dir.degree + 4), dir.n_net() + 4 * (dir.degree + 4), 6],
+            8,
+        )?;
         if !dir.closed {
             let m = dir.n_net();
             let mut eye = vec![0.0; m * m];
@@ -317,7 +325,13 @@ impl TensorSpline {
             })
             .collect();
         // every row of the result is written once, in order: no zero-filling
-        let mut net = Vec::with_capacity(outer * rows * inner);
+        crate::limits::check(
+            &format!("{}-direction", DIRECTION_NAMES[axis]),
+            "the new control net",
+            &[outer, rows, inner],
+            8,
+        )?;
+        let mut net = crate::limits::try_with_capacity(outer * rows * inner)?;
         let src_block = shape[axis] * inner;
         match inner {
             // the last axis: each "point" is one homogeneous control point
@@ -491,6 +505,7 @@ impl TensorSpline {
             return Ok(self.clone());
         }
         let dir = &self.dirs[axis];
+        crate::limits::check_degree(&dir_prefix(self.ndir, axis), (dir.degree + t) as i64)?;
         if dir.degree == 0 && (dir.n > 1 || dir.closed) {
             return Err(Error::Invalid {
                 param: "direction".into(),

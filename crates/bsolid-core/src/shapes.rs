@@ -973,7 +973,18 @@ pub fn helix(
     })?;
     let mut per_turn = 8usize;
     loop {
-        let k = ((per_turn as f64 * turns).ceil() as usize).max(4);
+        let sections = (per_turn as f64 * turns).ceil();
+        // each section's net, the lofted solid's and the loft's work, 8 times over
+        let per_section = 2 * nv * 4 * 8 * 8;
+        if !(sections <= (crate::limits::max_bytes() / per_section) as f64) {
+            return Err(Error::TooLarge {
+                param: "turns".into(),
+                what: format!("the helix ({sections} sections of {per_turn} per turn)"),
+                bytes: sections * per_section as f64,
+                limit: crate::limits::max_bytes(),
+            });
+        }
+        let k = (sections as usize).max(4);
         let thetas: Vec<f64> = (0..=k).map(|i| total * i as f64 / k as f64).collect();
         let secs: Vec<TensorSpline> = thetas.iter().map(|&t| section(t)).collect::<Result<_>>()?;
         let refs: Vec<&TensorSpline> = secs.iter().collect();

@@ -495,6 +495,7 @@ impl TensorSpline {
         if p < 0 {
             return Err(Error::NegativeDegree { dir, degree: p });
         }
+        crate::limits::check_degree(&dir, p)?;
         if p >= n as i64 {
             return Err(Error::DegreeTooHigh {
                 dir,

@@ -7,7 +7,7 @@ use numpy::{
     IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::mem::MaybeUninit;
@@ -15,9 +15,19 @@ use std::mem::MaybeUninit;
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// A core error as Python sees it: `MemoryError` for an allocation the
+/// system refused, `ValueError` for everything else (a size above the limit
+/// included: it is the user's number that is too large).
 fn value_error(e: Error) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    match e {
+        Error::OutOfMemory { .. } => PyMemoryError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
 }
+
+/// Arrays above this many bytes are allocated through `numpy.empty`, whose
+/// failure is a `MemoryError` (rust-numpy's constructor panics instead).
+const SMALL_ARRAY: usize = 1 << 16;
 
 /// A contiguous view of a read-only array, or a ValueError naming it.
 fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
@@ -37,22 +47,39 @@ fn rows<'py>(
     let p = slice(params, "params")?;
     let mut shape = vec![n];
     shape.extend_from_slice(tail);
-    fill_new(py, shape, |out| f(p, out))
+    fill_new(py, "params", shape, |out| f(p, out))
 }
 
 /// A new array of `shape` whose every element `fill` writes, with the GIL
 /// released. The array is allocated by NumPy and not zeroed first: the core
 /// writes each value once (as `MaybeUninit<f64>`, never reading it), so a
 /// large result costs one pass over its memory.
+///
+/// The result's size is checked against the core's limit first (`param`
+/// names the argument that sets it), and a large array comes from
+/// `numpy.empty`, so a refused allocation is a `MemoryError`.
 fn fill_new<'py>(
     py: Python<'py>,
+    param: &str,
     shape: Vec<usize>,
     fill: impl FnOnce(&mut [MaybeUninit<f64>]) -> bsolid_core::Result<()> + Send,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let what = format!(
+        "the result ({} float64 values)",
+        shape.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(" x ")
+    );
+    let bytes = bsolid_core::limits::check(param, &what, &shape, 8).map_err(value_error)?;
     let len: usize = shape.iter().product();
-    // SAFETY: a fresh C-contiguous float64 array; f64 needs no drop, and no
-    // reference to its elements exists until `fill` has written all of them.
-    let arr = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
+    let arr = if bytes <= SMALL_ARRAY {
+        // SAFETY: a fresh C-contiguous float64 array; f64 needs no drop, and no
+        // reference to its elements exists until `fill` has written all of them.
+        unsafe { PyArrayDyn::<f64>::new(py, shape, false) }
+    } else {
+        // uninitialised like the above, and as C-contiguous float64
+        py.import("numpy")?
+            .call_method1("empty", (shape,))?
+            .cast_into::<PyArrayDyn<f64>>()?
+    };
     // the pointer crosses `detach` as an address (raw pointers are not Send)
     let addr = arr.data() as usize;
     py.detach(|| {
@@ -220,7 +247,7 @@ impl PyTensorSpline {
             .collect::<PyResult<Vec<&[f64]>>>()?;
         let mut shape: Vec<usize> = slices.iter().map(|s| s.len()).collect();
         shape.push(self.inner.dim());
-        fill_new(py, shape, |o| {
+        fill_new(py, "u, v, w", shape, |o| {
             self.inner.evaluate_grid_into(&slices, deriv.as_deref(), o)
         })
     }
@@ -612,9 +639,25 @@ fn validate_knots(knots: Vec<f64>, n: i64, degree: i64, closed: bool) -> PyResul
     bsolid_core::knots::check(&knots, n, degree, closed).map_err(value_error)
 }
 
+/// Sets the size limit of one request in bytes; returns the previous one.
+#[pyfunction]
+fn set_max_bytes(bytes: usize) -> usize {
+    bsolid_core::limits::set_max_bytes(bytes)
+}
+
+/// The size limit of one request in bytes.
+#[pyfunction]
+fn max_bytes() -> usize {
+    bsolid_core::limits::max_bytes()
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTensorSpline>()?;
+    m.add_function(wrap_pyfunction!(set_max_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(max_bytes, m)?)?;
+    m.add("MAX_DEGREE", bsolid_core::limits::MAX_DEGREE)?;
+    m.add("DEFAULT_MAX_BYTES", bsolid_core::limits::DEFAULT_MAX_BYTES)?;
     m.add_function(wrap_pyfunction!(basis_function, m)?)?;
     m.add_function(wrap_pyfunction!(default_knots, m)?)?;
     m.add_function(wrap_pyfunction!(rotation_matrix, m)?)?;

@@ -1,0 +1,125 @@
+//! Limits instead of crashes: every request whose size follows from a user's
+//! number (points, plot points, samples, quadrature points, knot counts,
+//! turns) is turned into bytes before any allocation and checked against one
+//! limit, and the large buffers are allocated fallibly.
+//!
+//! A request above the limit is an [`Error::TooLarge`] (a `ValueError` in
+//! Python) naming the argument, the size and the limit; an allocation below
+//! the limit that the system refuses is an [`Error::OutOfMemory`] (a
+//! `MemoryError`), never an abort. The limit is process-wide, defaults to
+//! [`DEFAULT_MAX_BYTES`] and is raised with [`set_max_bytes`] (in Python,
+//! `bsolid.set_limits(max_bytes=...)` or the `BSOLID_MAX_BYTES` environment
+//! variable); docs/limits.md lists it.
+
+use crate::error::{Error, Result};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The highest degree of any direction: one rule for constructors, degree
+/// elevation and the file format (whose readers refuse more).
+pub const MAX_DEGREE: usize = 64;
+
+/// Checks a degree against [`MAX_DEGREE`]; `dir` prefixes the message.
+///
+/// # Errors
+/// [`Error::Invalid`] naming `degree` above the maximum.
+pub fn check_degree(dir: &str, degree: i64) -> Result<()> {
+    if degree > MAX_DEGREE as i64 {
+        return Err(Error::Invalid {
+            param: format!("{dir}degree"),
+            message: format!("must be at most {MAX_DEGREE}, got {degree}"),
+        });
+    }
+    Ok(())
+}
+
+/// The default limit on one request: 16 GiB.
+pub const DEFAULT_MAX_BYTES: usize = 1 << 34;
+
+static MAX_BYTES: AtomicUsize = AtomicUsize::new(DEFAULT_MAX_BYTES);
+
+/// The current limit in bytes.
+pub fn max_bytes() -> usize {
+    MAX_BYTES.load(Ordering::Relaxed)
+}
+
+/// Sets the limit in bytes (process-wide); returns the previous one.
+pub fn set_max_bytes(bytes: usize) -> usize {
+    MAX_BYTES.swap(bytes, Ordering::Relaxed)
+}
+
+/// The bytes of `counts` items multiplied together, of `item` bytes each,
+/// or `None` if that overflows `usize`.
+pub fn bytes_of(counts: &[usize], item: usize) -> Option<usize> {
+    counts
+        .iter()
+        .try_fold(item, |acc, &c| acc.checked_mul(c))
+}
+
+/// Checks that a request of `counts` (multiplied) items of `item` bytes fits
+/// the limit; `param` names the user's argument and `what` what would be made.
+///
+/// # Errors
+/// [`Error::TooLarge`] above the limit (or when the size overflows).
+///
+/// # Examples
+/// ```
+/// use bsolid_core::limits::check;
+/// assert!(check("params", "the result", &[1000, 3], 8).is_ok());
+/// let e = check("plot_points", "the mesh", &[1 << 20, 1 << 20, 1 << 20], 24).unwrap_err();
+/// assert!(e.to_string().starts_with("plot_points: the mesh would need"));
+/// ```
+pub fn check(param: &str, what: &str, counts: &[usize], item: usize) -> Result<usize> {
+    let limit = max_bytes();
+    match bytes_of(counts, item) {
+        Some(b) if b <= limit => Ok(b),
+        b => Err(Error::TooLarge {
+            param: param.to_string(),
+            what: what.to_string(),
+            bytes: b.map_or(f64::INFINITY, |b| b as f64),
+            limit,
+        }),
+    }
+}
+
+/// An empty vector with room for `n` values, allocated fallibly.
+///
+/// # Errors
+/// [`Error::OutOfMemory`] when the system refuses the allocation (or the
+/// size overflows).
+pub fn try_with_capacity<T>(n: usize) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| Error::OutOfMemory {
+        bytes: n as f64 * std::mem::size_of::<T>() as f64,
+    })?;
+    Ok(v)
+}
+
+/// `n` copies of `value`, allocated fallibly.
+///
+/// # Errors
+/// As [`try_with_capacity`].
+pub fn try_filled<T: Clone>(n: usize, value: T) -> Result<Vec<T>> {
+    let mut v = try_with_capacity(n)?;
+    v.resize(n, value);
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_are_checked_without_overflow() {
+        assert_eq!(bytes_of(&[3, 4], 8), Some(96));
+        assert_eq!(bytes_of(&[usize::MAX, 2], 8), None);
+        let e = check("n", "the table", &[usize::MAX, usize::MAX], 8).unwrap_err();
+        assert!(matches!(e, Error::TooLarge { .. }), "{e}");
+        assert!(e.to_string().contains("inf bytes") || e.to_string().contains("bytes"));
+    }
+
+    #[test]
+    fn a_refused_allocation_is_an_error() {
+        let e = try_with_capacity::<f64>(usize::MAX / 4).unwrap_err();
+        assert!(matches!(e, Error::OutOfMemory { .. }), "{e}");
+    }
+}
