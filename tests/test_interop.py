@@ -83,5 +83,5 @@ def test_unknown_json_is_a_file_format_error(tmp_path):
     with pytest.raises(io.FileFormatError, match="neither a bsolid, a geomdl nor a splinepy JSON file"):
         io.read_any(p)
     p.write_text('{"shape": {"type": "volume", "data": [{"degree_u": 1}]}}')
-    with pytest.raises(io.FileFormatError, match="not a geomdl JSON file"):
+    with pytest.raises(io.FileFormatError, match=r"x\.json: shape\.data\[0\] is missing the field 'degree_v'"):
         io.read_any(p)

@@ -2,11 +2,14 @@
 splinepy JSON), and meshes out through meshio (VTU, VTK, STL, OBJ, PLY, OFF)
 and trimesh (glTF / GLB).
 
-Every write is atomic (a temporary file in the same folder, fsync, rename),
-so a failed save leaves the old file intact. Every float64 comes back bit for
-bit; knots are stored as given. A bad file raises :class:`FileFormatError`
-(a ``ValueError``) whose message names the place in the file and the rule;
-a loader raises nothing else.
+Every write is atomic (a temporary file beside the target, fsync, rename),
+so a failed save leaves the old file intact; a symlink stays a symlink and a
+file keeps its permission bits. Every float64 comes back bit for bit; knots
+are stored as given; the file-level metadata comes back as
+``load_model(path).metadata``. Only regular files are read, at most
+:data:`MAX_FILE_BYTES` of them. A bad file raises :class:`FileFormatError`
+(a ``ValueError``) whose message names the file, the place in it and the
+rule; a reader raises nothing else.
 
 >>> import bsolid, tempfile, os
 >>> from bsolid import shapes
@@ -22,19 +25,23 @@ import contextlib
 import json
 import math
 import os
+import stat
+import warnings
 
 import numpy as np
 
-from ._files import atomic_write
+from ._files import atomic_target, atomic_write, file_kind
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface
 
 __all__ = [
-    "FORMAT_VERSION", "FileFormatError", "Entry", "to_dict", "from_dict", "save", "load", "load_model",
-    "read_geomdl", "write_geomdl", "read_splinepy", "write_splinepy", "export_mesh", "read_any",
+    "FORMAT_VERSION", "FileFormatError", "PrecisionWarning", "Entry", "Model", "to_dict", "from_dict", "save", "load",
+    "load_model", "read_geomdl", "write_geomdl", "read_splinepy", "write_splinepy", "export_mesh", "read_any",
 ]
 
 FORMAT_VERSION = 1
-#: Files larger than this are refused before they are read.
+#: Files larger than this (bytes) are refused: by their size before they are
+#: read, and while reading (at most this many bytes plus one are read), so a
+#: file that grows or reports no size never reads without end.
 MAX_FILE_BYTES = 1 << 30
 #: At most this many numbers in one file.
 MAX_NUMBERS = 50_000_000
@@ -44,6 +51,11 @@ NDIR_KIND = {1: "curve", 2: "surface", 3: "solid"}
 
 class FileFormatError(ValueError):
     """A file that cannot be read: the message names the place and the rule."""
+
+
+class PrecisionWarning(UserWarning):
+    """An export lost geometry to its format's precision (float32 coordinates
+    that make triangles degenerate)."""
 
 
 class Entry:
@@ -58,6 +70,20 @@ class Entry:
 
     def __repr__(self):
         return f"Entry(name={self.name!r}, spline={self.spline!r})"
+
+
+class Model(list):
+    """The entries of a model file, a list of :class:`Entry`, with the file's
+    own ``metadata`` (a dict). :func:`load_model` returns one, and
+    :func:`save` of a Model writes its metadata back, so that loading and
+    saving keeps names and metadata."""
+
+    def __init__(self, entries=(), metadata=None):
+        super().__init__(entries)
+        self.metadata = dict(metadata or {})
+
+    def __repr__(self):
+        return f"Model({list.__repr__(self)}, metadata={self.metadata!r})"
 
 
 # ----- writing ---------------------------------------------------------------
@@ -102,10 +128,23 @@ def _entries(obj):
 
 def to_dict(obj, name=None, metadata=None) -> dict:
     """The file's JSON document for a spline, a list of splines, a ``{name: spline}``
-    dict or a list of :class:`Entry` (a model)."""
+    dict or a list of :class:`Entry` (a model; a :class:`Model` brings its
+    ``metadata`` unless ``metadata`` is given).
+
+    Raises
+    ------
+    ValueError
+        No spline at all (a file without items could not be read back).
+    """
+    if metadata is None and isinstance(obj, Model):
+        metadata = obj.metadata
     entries = _entries(obj)
+    if not entries:
+        raise ValueError("a model must hold at least one spline, got none (a file without items cannot be read back)")
     if name is not None and len(entries) == 1:
-        entries[0].name = name
+        entries[0] = Entry(name, entries[0].spline, entries[0].metadata)
+    if metadata is not None and not isinstance(metadata, dict):
+        raise TypeError(f"metadata must be a dict, got {type(metadata).__name__}")
     for i, e in enumerate(entries):
         if not isinstance(e.spline, (BSplineCurve, BSplineSurface, BSplineSolid)):
             raise TypeError(f"items[{i}] must be a BSplineCurve, BSplineSurface or BSplineSolid, got {type(e.spline).__name__}")
@@ -129,11 +168,19 @@ def _dumps(doc) -> bytes:
 
 
 def save(path, obj, name=None, metadata=None) -> None:
-    """Write ``obj`` (a spline, a list, a ``{name: spline}`` dict or entries) as
-    bsolid JSON, atomically. ``name`` names a single spline; ``metadata`` is the
-    file's (per-spline metadata travels in an :class:`Entry`). Floats are
-    written with 17 significant digits (Python's repr), so they read back bit
-    for bit."""
+    """Write ``obj`` (a spline, a list, a ``{name: spline}`` dict, entries or a
+    :class:`Model`) as bsolid JSON, atomically. ``name`` names a single spline;
+    ``metadata`` is the file's (default: a Model's own; per-spline metadata
+    travels in an :class:`Entry`). Floats are written with 17 significant
+    digits (Python's repr), so they read back bit for bit. Through a symlink
+    the link's target is written; an existing file keeps its permission bits.
+
+    Raises
+    ------
+    ValueError
+        An empty model, metadata that is not finite JSON data, or a target that
+        is not a regular file; nothing is written then.
+    """
     atomic_write(path, _dumps(to_dict(obj, name=name, metadata=metadata)))
 
 
@@ -180,17 +227,50 @@ def _parse_json(data: bytes, what: str):
         raise FileFormatError(f"{what}: {exc}") from None
 
 
+_O_READ = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
+_CHUNK = 1 << 20
+
+
+def _regular(mode, path):
+    if not stat.S_ISREG(mode):
+        raise FileFormatError(f"{path}: is {file_kind(mode)}, not a regular file; bsolid reads only regular files")
+
+
 def _read_bytes(path):
+    """The bytes of the regular file ``path``, at most MAX_FILE_BYTES of them.
+
+    FIFOs, devices, sockets and directories are refused by their kind before
+    they are opened (so a FIFO never blocks), and again after opening (the
+    file may have been swapped in between; O_NONBLOCK keeps that open from
+    blocking); the size limit holds while reading, for files whose size is
+    unknown or growing.
+    """
+    limit = MAX_FILE_BYTES
     try:
-        size = os.path.getsize(path)
-        if size > MAX_FILE_BYTES:
-            raise FileFormatError(f"{path}: the file has {size} bytes, more than the limit of {MAX_FILE_BYTES}")
-        with open(path, "rb") as fh:
-            return fh.read()
+        st = os.stat(path)
+        _regular(st.st_mode, path)
+        if st.st_size > limit:
+            raise FileFormatError(f"{path}: the file has {st.st_size} bytes, more than the limit of {limit} (io.MAX_FILE_BYTES)")
+        fd = os.open(path, _O_READ)
+        try:
+            _regular(os.fstat(fd).st_mode, path)
+            chunks, n = [], 0
+            while True:
+                b = os.read(fd, min(_CHUNK, limit + 1 - n))  # never more than limit + 1 bytes in all
+                if not b:
+                    return b"".join(chunks)
+                chunks.append(b)
+                n += len(b)
+                if n > limit:
+                    raise FileFormatError(f"{path}: the file has more than {limit} bytes, the limit (io.MAX_FILE_BYTES)")
+        finally:
+            os.close(fd)
     except FileFormatError:
         raise
     except OSError as exc:
         raise FileFormatError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    except ValueError as exc:  # e.g. a NUL byte in the path
+        raise FileFormatError(f"{path!r}: cannot be read: {exc}") from None
 
 
 class _Counter:
@@ -251,6 +331,26 @@ def _field(d, key, where, types, required=True):
     return v
 
 
+def _integer(v, where, lo=None, hi=None):
+    """An integer field (booleans and floats refused), optionally in [lo, hi]."""
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise FileFormatError(f"{where} must be an integer, got {_kind(v)}")
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        rng = f"in [{lo}, {hi}]" if lo is not None and hi is not None else f"at least {lo}" if lo is not None else f"at most {hi}"
+        raise FileFormatError(f"{where} must be {rng}, got {v}")
+    return v
+
+
+def _boolean(v, where):
+    if not isinstance(v, bool):
+        raise FileFormatError(f"{where} must be true or false, got {_kind(v)}")
+    return v
+
+
+def _plural(n, word):
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
 def _typename(t):
     names = {dict: "an object", list: "an array", str: "a string", bool: "a boolean", int: "an integer"}
     if isinstance(t, tuple):
@@ -305,8 +405,9 @@ def _item(d, where, count):
     return Entry(name, s, meta)
 
 
-def from_dict(doc) -> list:
-    """The entries of a bsolid JSON document (as :func:`to_dict` makes it)."""
+def from_dict(doc) -> Model:
+    """The entries of a bsolid JSON document (as :func:`to_dict` makes it), as a
+    :class:`Model` (a list of :class:`Entry` with the file's ``metadata``)."""
     if not isinstance(doc, dict):
         raise FileFormatError(f"the document must be a JSON object, got {_kind(doc)}")
     fmt = doc.get("format")
@@ -322,19 +423,47 @@ def from_dict(doc) -> list:
     items = _field(doc, "items", "the document", list)
     if not items:
         raise FileFormatError("items must hold at least one spline")
+    meta = doc.get("metadata")
+    if meta is None:
+        meta = {}
+    if not isinstance(meta, dict):
+        raise FileFormatError(f"metadata must be an object, got {_kind(meta)}")
     count = _Counter()
-    return [_item(d, f"items[{i}]", count) for i, d in enumerate(items)]
+    return Model([_item(d, f"items[{i}]", count) for i, d in enumerate(items)], meta)
 
 
-def load_model(path) -> list:
-    """All entries of a bsolid JSON file: a list of :class:`Entry` (name, spline, metadata)."""
+@contextlib.contextmanager
+def _in_file(path, what=None):
+    """Every failure of reading ``path`` as one FileFormatError whose message
+    starts with the file's name; ``what`` names the format for errors that
+    slipped past the checks (a KeyError, TypeError, ... of malformed data)."""
     try:
-        return from_dict(_parse_json(_read_bytes(path), str(path)))
+        yield
     except FileFormatError as exc:
         msg = str(exc)
-        raise FileFormatError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from None
+        raise FileFormatError(msg if msg.startswith(f"{path}: ") else f"{path}: {msg}") from None
     except (MemoryError, RecursionError) as exc:
         raise FileFormatError(f"{path}: too large or too deeply nested ({type(exc).__name__})") from None
+    except (KeyError, TypeError, ValueError, IndexError, OverflowError) as exc:
+        raise FileFormatError(f"{path}: not a {what or 'readable file'}: {type(exc).__name__} {exc}") from None
+
+
+def _read_json(path):
+    return _parse_json(_read_bytes(path), str(path))
+
+
+def load_model(path) -> Model:
+    """All entries of a bsolid JSON file: a :class:`Model`, the list of
+    :class:`Entry` (name, spline, metadata), with the file's ``metadata``.
+
+    Raises
+    ------
+    FileFormatError
+        Anything wrong with the file (its kind, its size, its content); the
+        message starts with the path.
+    """
+    with _in_file(path, "bsolid JSON file"):
+        return from_dict(_read_json(path))
 
 
 def load(path):
@@ -346,51 +475,102 @@ def load(path):
 # ----- peers -------------------------------------------------------------------
 
 
-@contextlib.contextmanager
-def _peer_file(path, what):
-    """Turns the KeyError/TypeError/ValueError/IndexError of reading a malformed
-    peer file into one FileFormatError naming the file and what it should be."""
+def _spline(cls, where, cp, degree, knots, weights):
+    """A spline from checked arrays; the core's own rules become FileFormatErrors at ``where``."""
+    nd = cls._NDIR
     try:
-        yield
-    except FileFormatError:
-        raise
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise FileFormatError(f"{path}: not a {what}: {type(exc).__name__} {exc}") from None
+        return cls(cp, degree=degree if nd > 1 else degree[0], knots=[k.tolist() for k in knots] if nd > 1 else knots[0].tolist(), weights=weights)
+    except (ValueError, TypeError) as exc:
+        raise FileFormatError(f"{where}: {exc}") from None
 
 
 def read_geomdl(path) -> list:
     """Splines from a geomdl JSON file (``geomdl.exchange.export_json``): curves,
     surfaces and volumes, polynomial or rational. geomdl orders a volume's
-    control points with w slowest, then u, then v."""
-    doc = _parse_json(_read_bytes(path), str(path))
-    with _peer_file(path, "geomdl JSON file of splines"):
-        shape = doc["shape"]
-        kind = shape["type"]
-        out = []
-        for i, d in enumerate(shape["data"]):
-            pts = np.array(d["control_points"]["points"], dtype=float)
-            w = d["control_points"].get("weights")
-            w = None if w is None else np.array(w, dtype=float)
-            if kind == "curve":
-                out.append(BSplineCurve(pts, degree=d["degree"], knots=d["knotvector"], weights=w))
-            elif kind == "surface":
-                su, sv = d["size_u"], d["size_v"]
-                out.append(BSplineSurface(pts.reshape(su, sv, -1), degree=(d["degree_u"], d["degree_v"]),
-                                          knots=[d["knotvector_u"], d["knotvector_v"]], weights=None if w is None else w.reshape(su, sv)))
-            elif kind == "volume":
-                su, sv, sw = d["size_u"], d["size_v"], d["size_w"]
-                P = pts.reshape(sw, su, sv, -1).transpose(1, 2, 0, 3)
-                W = None if w is None else w.reshape(sw, su, sv).transpose(1, 2, 0)
-                out.append(BSplineSolid(P, degree=(d["degree_u"], d["degree_v"], d["degree_w"]),
-                                        knots=[d["knotvector_u"], d["knotvector_v"], d["knotvector_w"]], weights=W))
-            else:
-                raise FileFormatError(f"{path}: shape.type must be curve, surface or volume, got {kind!r}")
-        return out
+    control points with w slowest, then u, then v.
+
+    Every count (``shape.count``, ``size_u`` ..., ``dimension``) is checked
+    against the data, and every number must be a JSON number.
+
+    Raises
+    ------
+    FileFormatError
+        The message names the file and the field.
+    """
+    with _in_file(path, "geomdl JSON file of splines"):
+        return _geomdl_splines(_read_json(path))
+
+
+def _geomdl_splines(doc):
+    if not isinstance(doc, dict):
+        raise FileFormatError(f"the document must be a JSON object, got {_kind(doc)}")
+    shape = _field(doc, "shape", "the document", dict)
+    kind = _field(shape, "type", "shape", str)
+    nd = {"curve": 1, "surface": 2, "volume": 3}.get(kind)
+    if nd is None:
+        raise FileFormatError(f"shape.type must be 'curve', 'surface' or 'volume', got {kind!r}")
+    data = _field(shape, "data", "shape", list)
+    if not data:
+        raise FileFormatError("shape.data must hold at least one spline")
+    if "count" in shape:
+        c = _integer(shape["count"], "shape.count")
+        if c != len(data):
+            raise FileFormatError(f"shape.count is {c}, but shape.data holds {_plural(len(data), 'spline')}")
+    count = _Counter()
+    return [_geomdl_one(d, f"shape.data[{i}]", nd, count) for i, d in enumerate(data)]
+
+
+def _geomdl_one(d, where, nd, count):
+    if not isinstance(d, dict):
+        raise FileFormatError(f"{where} must be an object, got {_kind(d)}")
+    if "type" in d and d["type"] != "spline":
+        raise FileFormatError(f"{where}.type must be 'spline', got {d['type']!r}")
+    suffix = [""] if nd == 1 else ["_u", "_v", "_w"][:nd]
+    deg = [_integer(_field(d, f"degree{x}", where, None), f"{where}.degree{x}", 0, 64) for x in suffix]
+    knots = [_array(_field(d, f"knotvector{x}", where, None), 1, f"{where}.knotvector{x}", count) for x in suffix]
+    cpd = _field(d, "control_points", where, dict)
+    pts = _array(_field(cpd, "points", f"{where}.control_points", None), 2, f"{where}.control_points.points", count)
+    npts, dim = pts.shape
+    if "dimension" in d:
+        dm = _integer(d["dimension"], f"{where}.dimension", 1)
+        if dm != dim:
+            raise FileFormatError(f"{where}.dimension is {dm}, but the points have {dim} coordinates")
+    if nd == 1:
+        sizes = [npts]
+    else:
+        sizes = [_integer(_field(d, f"size{x}", where, None), f"{where}.size{x}", 1) for x in suffix]
+        need = math.prod(sizes)
+        if need != npts:
+            grid = " x ".join(f"size{x} {n}" for x, n in zip(suffix, sizes))
+            raise FileFormatError(f"{where}.control_points.points has {npts} points, but {grid} need {need}")
+    for x, n, p, k in zip(suffix, sizes, deg, knots):
+        if len(k) != n + p + 1:
+            what = f"{npts} control points" if nd == 1 else f"size{x} {n}"
+            raise FileFormatError(f"{where}.knotvector{x} has {len(k)} knots, but {what} and degree{x} {p} need {n + p + 1}")
+    w = cpd.get("weights")
+    weights = None
+    if w is not None:
+        weights = _array(w, 1, f"{where}.control_points.weights", count)
+        if len(weights) != npts:
+            raise FileFormatError(f"{where}.control_points.weights has {len(weights)} entries, but there are {npts} points")
+    if "rational" in d and _boolean(d["rational"], f"{where}.rational") and weights is None:
+        raise FileFormatError(f"{where}.rational is true, but control_points has no weights")
+    if nd == 1:
+        return _spline(BSplineCurve, where, pts, deg, knots, weights)
+    if nd == 2:
+        su, sv = sizes
+        return _spline(BSplineSurface, where, pts.reshape(su, sv, dim), deg, knots, None if weights is None else weights.reshape(su, sv))
+    su, sv, sw = sizes
+    P = pts.reshape(sw, su, sv, dim).transpose(1, 2, 0, 3)
+    W = None if weights is None else weights.reshape(sw, su, sv).transpose(1, 2, 0)
+    return _spline(BSplineSolid, where, np.ascontiguousarray(P), deg, knots, None if W is None else np.ascontiguousarray(W))
 
 
 def write_geomdl(path, splines) -> None:
     """Write splines (all of one kind) as a geomdl JSON file, atomically."""
     items = [e.spline for e in _entries(splines)]
+    if not items:
+        raise ValueError("a geomdl JSON file must hold at least one spline, got none")
     kinds = {s._NDIR for s in items}
     if len(kinds) != 1:
         raise ValueError("a geomdl JSON file holds splines of one kind only (curves, surfaces or volumes)")
@@ -423,33 +603,98 @@ def write_geomdl(path, splines) -> None:
 
 def read_splinepy(path) -> list:
     """Splines from a splinepy JSON file (``splinepy.io.json.export``, without
-    base64): BSpline and NURBS entries; splinepy orders control points with u fastest."""
-    doc = _parse_json(_read_bytes(path), str(path))
-    with _peer_file(path, "splinepy JSON file of BSpline/NURBS"):
-        if doc.get("Base64Encoding"):
-            raise FileFormatError(f"{path}: base64-encoded splinepy files are not supported; export with base64encoding=False")
-        out = []
-        for i, d in enumerate(doc["SplineList"]):
-            typ = d["SplineType"]
-            if typ not in ("BSpline", "NURBS"):
-                raise FileFormatError(f"{path}: SplineList[{i}].SplineType {typ!r} is not supported (BSpline or NURBS)")
-            deg = list(d["degrees"])
-            kn = [list(k) for k in d["knot_vectors"]]
-            pts = np.array(d["control_points"], dtype=float)
-            nd = len(deg)
-            sizes = [len(k) - p - 1 for k, p in zip(kn, deg)]
-            P = pts.reshape(*sizes[::-1], -1).transpose(*range(nd - 1, -1, -1), nd)
-            W = None
-            if typ == "NURBS":
-                W = np.array(d["weights"], dtype=float).reshape(*sizes[::-1]).transpose(*range(nd - 1, -1, -1))
-            cls = {1: BSplineCurve, 2: BSplineSurface, 3: BSplineSolid}[nd]
-            out.append(cls(P, degree=deg if nd > 1 else deg[0], knots=kn if nd > 1 else kn[0], weights=W))
-        return out
+    base64): BSpline and NURBS entries; splinepy orders control points with u fastest.
+
+    Every count (``NumberOfSplines``, ``para_dim``, ``dim``, the number of
+    control points the knot vectors and degrees give) is checked against the
+    data, and every number must be a JSON number.
+
+    Raises
+    ------
+    FileFormatError
+        The message names the file and the field.
+    """
+    with _in_file(path, "splinepy JSON file of BSpline/NURBS"):
+        return _splinepy_splines(_read_json(path))
+
+
+def _splinepy_splines(doc):
+    if not isinstance(doc, dict):
+        raise FileFormatError(f"the document must be a JSON object, got {_kind(doc)}")
+    if "Base64Encoding" in doc and _boolean(doc["Base64Encoding"], "Base64Encoding"):
+        raise FileFormatError("base64-encoded splinepy files are not supported; export with base64encoding=False")
+    lst = _field(doc, "SplineList", "the document", list)
+    if not lst:
+        raise FileFormatError("SplineList must hold at least one spline")
+    if "NumberOfSplines" in doc:
+        c = _integer(doc["NumberOfSplines"], "NumberOfSplines")
+        if c != len(lst):
+            raise FileFormatError(f"NumberOfSplines is {c}, but SplineList holds {_plural(len(lst), 'spline')}")
+    count = _Counter()
+    return [_splinepy_one(d, f"SplineList[{i}]", count) for i, d in enumerate(lst)]
+
+
+def _splinepy_one(d, where, count):
+    if not isinstance(d, dict):
+        raise FileFormatError(f"{where} must be an object, got {_kind(d)}")
+    typ = _field(d, "SplineType", where, str)
+    if typ not in ("BSpline", "NURBS"):
+        raise FileFormatError(f"{where}.SplineType {typ!r} is not supported (BSpline or NURBS)")
+    degl = _field(d, "degrees", where, list)
+    nd = len(degl)
+    if not 1 <= nd <= 3:
+        raise FileFormatError(f"{where}.degrees must have 1 to 3 entries, got {nd}")
+    if "para_dim" in d:
+        pd = _integer(d["para_dim"], f"{where}.para_dim")
+        if pd != nd:
+            raise FileFormatError(f"{where}.para_dim is {pd}, but degrees has {nd} entries")
+    deg = [_integer(p, f"{where}.degrees[{k}]", 0, 64) for k, p in enumerate(degl)]
+    kvl = _field(d, "knot_vectors", where, list)
+    if len(kvl) != nd:
+        raise FileFormatError(f"{where}.knot_vectors has {len(kvl)} entries, but degrees has {nd}")
+    knots = [_array(k, 1, f"{where}.knot_vectors[{i}]", count) for i, k in enumerate(kvl)]
+    sizes = []
+    for i, (k, p) in enumerate(zip(knots, deg)):
+        if len(k) < p + 2:
+            raise FileFormatError(f"{where}.knot_vectors[{i}] has {len(k)} knots, too few for degree {p} (at least {p + 2})")
+        sizes.append(len(k) - p - 1)
+    pts = _array(_field(d, "control_points", where, None), 2, f"{where}.control_points", count)
+    npts, dim = pts.shape
+    if "dim" in d:
+        dm = _integer(d["dim"], f"{where}.dim", 1)
+        if dm != dim:
+            raise FileFormatError(f"{where}.dim is {dm}, but the control points have {dim} coordinates")
+    need = math.prod(sizes)
+    if npts != need:
+        raise FileFormatError(f"{where}.control_points has {npts} points, but the knot vectors and degrees give {' x '.join(map(str, sizes))} = {need}")
+    W = None
+    if typ == "NURBS":
+        w = _field(d, "weights", where, list)
+        if w and isinstance(w[0], list):
+            W = _array(w, 2, f"{where}.weights", count)
+            if W.shape[1] != 1:
+                raise FileFormatError(f"{where}.weights must hold one weight per row, got rows of {W.shape[1]}")
+            W = W[:, 0]
+        else:
+            W = _array(w, 1, f"{where}.weights", count)
+        if len(W) != npts:
+            raise FileFormatError(f"{where}.weights has {len(W)} entries, but there are {npts} control points")
+    elif d.get("weights") is not None:
+        raise FileFormatError(f"{where}.weights is given for a BSpline (only a NURBS has weights)")
+    # u runs fastest in the file: reverse the axes into bsolid's u-slowest order
+    rev = tuple(range(nd - 1, -1, -1))
+    P = np.ascontiguousarray(pts.reshape(*sizes[::-1], dim).transpose(*rev, nd))
+    if W is not None:
+        W = np.ascontiguousarray(W.reshape(*sizes[::-1]).transpose(*rev))
+    cls = {1: BSplineCurve, 2: BSplineSurface, 3: BSplineSolid}[nd]
+    return _spline(cls, where, P, deg, knots, W)
 
 
 def write_splinepy(path, splines) -> None:
     """Write splines as a splinepy JSON file (no base64), atomically."""
     items = [e.spline for e in _entries(splines)]
+    if not items:
+        raise ValueError("a splinepy JSON file must hold at least one spline, got none")
     lst = []
     for s in items:
         if np.any(s.closed):
@@ -469,91 +714,169 @@ def write_splinepy(path, splines) -> None:
 
 def read_any(path) -> list:
     """Splines from any JSON file bsolid reads (bsolid, geomdl, splinepy), by content,
-    or from Wolfram text (``.wl``, ``.m``: a nested list of control points)."""
+    or from Wolfram text (``.wl``, ``.m``, ``.txt``: a nested list of control points).
+
+    Raises
+    ------
+    FileFormatError
+        Anything wrong with the file (a Wolfram syntax error too); the message
+        starts with the path.
+    """
     ext = os.path.splitext(str(path))[1].lower()
     if ext in (".wl", ".m", ".txt"):
-        from . import wl
+        with _in_file(path, "Wolfram list of control points"):
+            return [_wl_spline(_read_bytes(path))]
+    with _in_file(path, "bsolid, geomdl or splinepy JSON file"):
+        doc = _read_json(path)
+        if isinstance(doc, dict) and doc.get("format") == "bsolid":
+            return [e.spline for e in from_dict(doc)]
+        if isinstance(doc, dict) and "shape" in doc:
+            return _geomdl_splines(doc)
+        if isinstance(doc, dict) and "SplineList" in doc:
+            return _splinepy_splines(doc)
+        raise FileFormatError("neither a bsolid, a geomdl nor a splinepy JSON file")
 
-        try:
-            text = _read_bytes(path).decode("utf-8")
-        except UnicodeDecodeError:
-            raise FileFormatError(f"{path}: not UTF-8 text") from None
-        pts = np.asarray(wl.loads(text), dtype=float)
-        nd = pts.ndim - 1
-        if nd not in (1, 2, 3):
-            raise FileFormatError(f"{path}: a nested list of points of 2 to 4 levels is needed, got {pts.ndim}")
-        return [{1: BSplineCurve, 2: BSplineSurface, 3: BSplineSolid}[nd](pts)]
-    doc = _parse_json(_read_bytes(path), str(path))
-    if isinstance(doc, dict) and doc.get("format") == "bsolid":
-        return [e.spline for e in load_model(path)]
-    if isinstance(doc, dict) and "shape" in doc:
-        return read_geomdl(path)
-    if isinstance(doc, dict) and "SplineList" in doc:
-        return read_splinepy(path)
-    raise FileFormatError(f"{path}: neither a bsolid, a geomdl nor a splinepy JSON file")
+
+def _wl_spline(data):
+    from . import wl
+
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise FileFormatError(f"not UTF-8 text (byte {exc.start})") from None
+    try:
+        value = wl.loads(text)
+    except wl.WLSyntaxError as exc:
+        raise FileFormatError(str(exc)) from None
+    try:
+        pts = np.array(value, dtype=float)
+    except ValueError:
+        raise FileFormatError("the control points are not a rectangular nested list") from None
+    nd = pts.ndim - 1
+    if nd not in (1, 2, 3):
+        raise FileFormatError(f"a nested list of points of 2 to 4 levels is needed, got {pts.ndim}")
+    cls = {1: BSplineCurve, 2: BSplineSurface, 3: BSplineSolid}[nd]
+    try:
+        return cls(pts)
+    except (ValueError, TypeError) as exc:
+        raise FileFormatError(str(exc)) from None
 
 
 # ----- meshes out ----------------------------------------------------------------
+
+
+#: Formats that store coordinates as float32 (the others keep float64).
+FLOAT32_FORMATS = (".stl", ".glb", ".gltf")
+_MESHIO_FORMAT = {".vtu": "vtu", ".vtk": "vtk", ".stl": "stl", ".obj": "obj", ".ply": "ply", ".off": "off"}
 
 
 def export_mesh(obj, path, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     """Write a spline's mesh (or a HexMesh / QuadMesh), by the extension:
     ``.vtu`` / ``.vtk`` hexahedra with point data (parameters, det J);
     ``.stl``, ``.obj``, ``.ply``, ``.off`` the boundary triangles (meshio);
-    ``.glb`` / ``.gltf`` the boundary with vertex colours (trimesh). Atomic."""
+    ``.glb`` / ``.gltf`` (one self-contained file) the boundary with vertex
+    colours (trimesh). Atomic.
+
+    Raises
+    ------
+    ValueError
+        An unknown extension, or points of more than 3 coordinates (no format
+        holds them).
+
+    Warns
+    -----
+    PrecisionWarning
+        A float32 format (STL, glTF/GLB) on which triangles become degenerate
+        after the cast to float32, with their number.
+    """
     from .mesh import HexMesh, QuadMesh
 
     ext = os.path.splitext(str(path))[1].lower()
+    if ext not in _MESHIO_FORMAT and ext not in (".glb", ".gltf"):
+        raise ValueError(f"path must end in .vtu, .vtk, .stl, .obj, .ply, .off, .glb or .gltf, got {str(path)!r}")
+    fmt = ext[1:].upper()
     if isinstance(obj, (BSplineSolid, BSplineSurface)):
+        if obj.dim > 3:
+            raise ValueError(f"{fmt} holds points of at most 3 coordinates, got {obj.dim} (a {type(obj).__name__} in R^{obj.dim})")
         mesh = obj.mesh(plot_points)
     elif isinstance(obj, (HexMesh, QuadMesh)):
         mesh = obj
     else:
         raise TypeError(f"export_mesh needs a solid, a surface or a mesh, got {type(obj).__name__}")
+    dim = mesh.points.shape[1]
+    if dim > 3:
+        raise ValueError(f"{fmt} holds points of at most 3 coordinates, got {dim}")
     if ext in (".vtu", ".vtk"):
         m = mesh.to_meshio()
-    elif ext in (".stl", ".obj", ".ply", ".off", ".glb", ".gltf"):
-        if isinstance(mesh, HexMesh):
-            tri = mesh.boundary(triangles=True)
-        else:
-            tri = mesh.triangles()
-        pts = mesh.points if mesh.points.shape[1] == 3 else np.column_stack([mesh.points, np.zeros(len(mesh.points))])
-        used = np.unique(tri)
-        remap = np.full(len(pts), -1)
-        remap[used] = np.arange(len(used))
-        pts, tri = pts[used], remap[tri]
-        if ext in (".glb", ".gltf"):
-            import trimesh
-
-            from matplotlib.colors import to_rgba
-
-            rgba = (np.array(to_rgba(color)) * 255).astype(np.uint8)
-            tm = trimesh.Trimesh(vertices=pts, faces=tri, vertex_colors=np.tile(rgba, (len(pts), 1)), process=False)
-            data = tm.export(file_type=ext[1:])
-            atomic_write(path, data if isinstance(data, bytes) else data.encode())
-            return
-        import meshio
-
-        m = meshio.Mesh(pts, [("triangle", tri.astype(np.int32))])
+        if dim < 3:
+            m.points = _pad3(m.points)
+        _meshio_atomic(m, path, ext)
+        return
+    if isinstance(mesh, HexMesh):
+        tri = mesh.boundary(triangles=True)
     else:
-        raise ValueError(f"path must end in .vtu, .vtk, .stl, .obj, .ply, .off, .glb or .gltf, got {str(path)!r}")
-    _meshio_atomic(m, path, ext)
+        tri = mesh.triangles()
+    tri = np.asarray(tri, dtype=np.int64).reshape(-1, 3)
+    pts = _pad3(np.asarray(mesh.points, dtype=np.float64))
+    used = np.unique(tri)
+    remap = np.full(len(pts), -1)
+    remap[used] = np.arange(len(used))
+    pts, tri = pts[used], remap[tri]
+    if ext in FLOAT32_FORMATS:
+        _warn_float32(pts, tri, fmt)
+    if ext in (".glb", ".gltf"):
+        import trimesh
+
+        from matplotlib.colors import to_rgba
+
+        rgba = (np.array(to_rgba(color)) * 255).astype(np.uint8)
+        tm = trimesh.Trimesh(vertices=pts, faces=tri, vertex_colors=np.tile(rgba, (len(pts), 1)), process=False)
+        if ext == ".glb":
+            data = tm.export(file_type="glb")
+        else:
+            # one file: the buffers embedded as data URIs (trimesh otherwise
+            # returns a dict of the .gltf and its separate .bin files)
+            files = tm.export(file_type="gltf", embed_buffers=True)
+            data = files["model.gltf"] if isinstance(files, dict) else files
+        atomic_write(path, data if isinstance(data, bytes) else data.encode())
+        return
+    import meshio
+
+    _meshio_atomic(meshio.Mesh(pts, [("triangle", tri.astype(np.int32))]), path, ext)
+
+
+def _pad3(points):
+    points = np.asarray(points, dtype=np.float64)
+    if points.shape[1] >= 3:
+        return points
+    return np.column_stack([points, np.zeros((len(points), 3 - points.shape[1]))])
+
+
+def _degenerate(p, tri):
+    """Which triangles have zero area (coordinates as given, cross product in float64)."""
+    a, b, c = (p[tri[:, k]].astype(np.float64) for k in range(3))
+    n = np.cross(b - a, c - a)
+    return ~np.any(n != 0, axis=1)
+
+
+def _warn_float32(pts, tri, fmt):
+    if len(tri) == 0:
+        return
+    with np.errstate(over="ignore", invalid="ignore"):
+        p32 = pts.astype(np.float32)
+        lost = _degenerate(p32, tri) & ~_degenerate(pts, tri)
+        lost |= ~np.all(np.isfinite(p32[tri]), axis=(1, 2))
+    n = int(lost.sum())
+    if n:
+        warnings.warn(
+            f"{fmt} stores float32 coordinates: {n} of {len(tri)} triangles become degenerate (zero area) after the cast; "
+            "move the geometry near the origin (or scale it), or export to a float64 format (VTU, VTK, PLY, OBJ, OFF)",
+            PrecisionWarning,
+            stacklevel=3,
+        )
 
 
 def _meshio_atomic(m, path, ext):
-    import tempfile
-
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".bsolid-", suffix=ext)
-    os.close(fd)
-    try:
-        kw = {"binary": True} if ext in (".stl", ".ply") else {}
-        m.write(tmp, **kw)
-        with open(tmp, "rb") as fh:
-            data = fh.read()
-        os.unlink(tmp)
-        atomic_write(path, data)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    kw = {"binary": True} if ext in (".stl", ".ply") else {}
+    with atomic_target(path) as tmp:
+        m.write(tmp, file_format=_MESHIO_FORMAT[ext], **kw)
