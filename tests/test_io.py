@@ -170,3 +170,39 @@ def test_absurd_sizes_are_refused(tmp_path, monkeypatch):
     monkeypatch.setattr(io, "MAX_FILE_BYTES", 1000)
     with pytest.raises(io.FileFormatError, match=r"more than the limit of 1000"):
         bsolid.load(path)
+
+
+def _refined_nurbs():
+    # the torus is rational; refinement computes a new homogeneous net (w P, w)
+    # from which the object evaluates, and derives the control points from it
+    return shapes.torus().refine("u", [0.1, 0.37, 0.55]).refine("v", [0.3, 0.71])
+
+
+def _params(s, n=500):
+    lo, hi = np.array(s.domain).T
+    return lo + np.random.default_rng(7).uniform(0, 1, (n, 3)) * (hi - lo)
+
+
+def test_refined_nurbs_round_trips_its_user_data(tmp_path):
+    s = _refined_nurbs()
+    path = tmp_path / "r.json"
+    bsolid.save(path, s)
+    _same_bits(s, bsolid.load(path))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "the binding can neither give the homogeneous net a refined NURBS evaluates from nor build a spline from one "
+    "(needs _core.TensorSpline.homogeneous_net and a TensorSpline.from_net constructor); files and pickles store "
+    "the derived control points, whose w * P differs from the net in the last bit"))
+def test_refined_nurbs_evaluates_bit_for_bit_after_save_load_and_pickle(tmp_path):
+    import copy
+    import pickle
+
+    s = _refined_nurbs()
+    x = _params(s)
+    want = s.evaluate(x).tobytes()
+    path = tmp_path / "r.json"
+    bsolid.save(path, s)
+    assert bsolid.load(path).evaluate(x).tobytes() == want
+    assert pickle.loads(pickle.dumps(s)).evaluate(x).tobytes() == want
+    assert copy.deepcopy(s).evaluate(x).tobytes() == want
