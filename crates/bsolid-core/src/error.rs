@@ -203,6 +203,9 @@ pub enum Error {
         /// The limit in bytes.
         limit: usize,
     },
+    /// A long computation stopped at the user's request (Ctrl-C).
+    #[error("interrupted")]
+    Interrupted,
     /// An allocation below the limit that the system refused.
     #[error("out of memory: {} bytes could not be allocated", Num(*bytes))]
     OutOfMemory {

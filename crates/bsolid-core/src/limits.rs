@@ -13,6 +13,7 @@
 
 use crate::error::{Error, Result};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
 
 /// The highest degree of any direction: one rule for constructors, degree
 /// elevation and the file format (whose readers refuse more).
@@ -102,6 +103,27 @@ pub fn try_filled<T: Clone>(n: usize, value: T) -> Result<Vec<T>> {
     let mut v = try_with_capacity(n)?;
     v.resize(n, value);
     Ok(v)
+}
+
+static INTERRUPT_HOOK: OnceLock<fn() -> bool> = OnceLock::new();
+
+/// Installs the function long computations ask, between blocks of work and
+/// on the thread that called the core, whether the user wants them to stop
+/// (the Python binding asks Python's signal handlers: Ctrl-C). Only the first
+/// call has an effect.
+pub fn set_interrupt_hook(hook: fn() -> bool) {
+    let _ = INTERRUPT_HOOK.set(hook);
+}
+
+/// [`Error::Interrupted`] when the hook says to stop.
+///
+/// # Errors
+/// [`Error::Interrupted`].
+pub fn check_interrupt() -> Result<()> {
+    match INTERRUPT_HOOK.get() {
+        Some(hook) if hook() => Err(Error::Interrupted),
+        _ => Ok(()),
+    }
 }
 
 #[cfg(test)]

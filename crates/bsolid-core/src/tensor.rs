@@ -31,6 +31,9 @@ pub const DIRECTION_NAMES: [&str; 3] = ["u", "v", "w"];
 pub const MAX_DERIV: usize = 32;
 /// Points per parallel work unit.
 const CHUNK: usize = 2048;
+/// Points per block of a scattered call: the interrupt hook is asked between
+/// blocks (a few milliseconds of work each on the fast kernels).
+const BLOCK: usize = 64 * CHUNK;
 /// Degrees below this use the stack-only value kernel.
 const MAXP: usize = 9;
 
@@ -929,6 +932,10 @@ impl TensorSpline {
     /// Each chunk checks its own output while it is in cache; a non-finite
     /// value (possible only for extreme but valid input) is an error, never a
     /// returned NaN.
+    ///
+    /// The points go in blocks of [`BLOCK`] (in parallel within a block);
+    /// between blocks the interrupt hook is asked ([`crate::limits::check_interrupt`]),
+    /// so Ctrl-C stops a long call within one block's time.
     fn scattered<T: Slot>(
         &self,
         params: &[f64],
@@ -937,10 +944,32 @@ impl TensorSpline {
         out: &mut [T],
     ) -> Result<()> {
         let nd = self.ndir;
+        let per_point = set.outputs.len() * self.dim;
+        for (b, (p, o)) in params
+            .chunks(BLOCK * nd)
+            .zip(out.chunks_mut(BLOCK * per_point))
+            .enumerate()
+        {
+            if b > 0 {
+                crate::limits::check_interrupt()?;
+            }
+            if let Some(row) = self.scattered_block(p, set, o) {
+                return Err(Error::Overflow {
+                    what,
+                    at: format!("params[{}]", b * BLOCK + row),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Self::scattered`] on one block: the first row whose result is not finite.
+    fn scattered_block<T: Slot>(&self, params: &[f64], set: &DerivSet, out: &mut [T]) -> Option<usize> {
+        let nd = self.ndir;
         let npts = params.len() / nd;
         let per_point = set.outputs.len() * self.dim;
         if npts == 0 {
-            return Ok(());
+            return None;
         }
         // one multi-index with one output needs no quotient-rule table:
         // a fixed-size path without per-point copies of runtime length
@@ -1008,13 +1037,7 @@ impl TensorSpline {
             )
             .flatten()
             .min();
-        match bad {
-            None => Ok(()),
-            Some(row) => Err(Error::Overflow {
-                what,
-                at: format!("params[{row}]"),
-            }),
-        }
+        bad
     }
 
     /// Parameter row `t` (ndir values) as three, padded with zeros, without a
@@ -1341,7 +1364,36 @@ impl TensorSpline {
 
     /// Separable grid evaluation into `out`; like [`Self::scattered`], a
     /// non-finite result is an error.
+    ///
+    /// The u values go in blocks of about a million output values (at least a
+    /// few rows per thread); the interrupt hook is asked between blocks.
     fn grid<T: Slot>(&self, grids: [&[f64]; 3], set: &DerivSet, out: &mut [T]) -> Result<()> {
+        if out.is_empty() {
+            return Ok(());
+        }
+        let per_u = grids[1].len() * grids[2].len() * set.outputs.len() * self.dim;
+        let rows = (BLOCK * 8 / per_u).max(4 * rayon::current_num_threads());
+        for (b, (u, o)) in grids[0]
+            .chunks(rows)
+            .zip(out.chunks_mut(rows * per_u))
+            .enumerate()
+        {
+            if b > 0 {
+                crate::limits::check_interrupt()?;
+            }
+            self.grid_block([u, grids[1], grids[2]], set, o, b * rows)?;
+        }
+        Ok(())
+    }
+
+    /// [`Self::grid`] on the u values `grids[0]`, the first of which is u index `u0`.
+    fn grid_block<T: Slot>(
+        &self,
+        grids: [&[f64]; 3],
+        set: &DerivSet,
+        out: &mut [T],
+        u0: usize,
+    ) -> Result<()> {
         let c = self.stride;
         let dim = self.dim;
         let rational = self.is_rational();
@@ -1455,7 +1507,7 @@ impl TensorSpline {
             None => Ok(()),
             Some((a, k)) => {
                 let (b, g) = (k / mw, k % mw);
-                let idx = [a, b, g];
+                let idx = [u0 + a, b, g];
                 let at = (0..self.ndir)
                     .map(|d| format!("{}[{}]", PARAM_NAMES[d], idx[d]))
                     .collect::<Vec<_>>()

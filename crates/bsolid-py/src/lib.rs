@@ -7,7 +7,7 @@ use numpy::{
     IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyMemoryError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::mem::MaybeUninit;
@@ -21,6 +21,7 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 fn value_error(e: Error) -> PyErr {
     match e {
         Error::OutOfMemory { .. } => PyMemoryError::new_err(e.to_string()),
+        Error::Interrupted => PyKeyboardInterrupt::new_err(""),
         _ => PyValueError::new_err(e.to_string()),
     }
 }
@@ -639,6 +640,20 @@ fn validate_knots(knots: Vec<f64>, n: i64, degree: i64, closed: bool) -> PyResul
     bsolid_core::knots::check(&knots, n, degree, closed).map_err(value_error)
 }
 
+/// The thread that imported the module: Python runs signal handlers there only.
+static MAIN_THREAD: std::sync::OnceLock<std::thread::ThreadId> = std::sync::OnceLock::new();
+
+/// The core's interrupt hook: on Python's main thread, run the signal
+/// handlers (taking the GIL back for a moment) and report whether one raised
+/// (Ctrl-C); elsewhere never (no thread but the main one sees signals, and a
+/// worker must not wait for a GIL its caller may hold).
+fn interrupted() -> bool {
+    if MAIN_THREAD.get() != Some(&std::thread::current().id()) {
+        return false;
+    }
+    Python::attach(|py| py.check_signals().is_err())
+}
+
 /// Sets the size limit of one request in bytes; returns the previous one.
 #[pyfunction]
 fn set_max_bytes(bytes: usize) -> usize {
@@ -654,6 +669,8 @@ fn max_bytes() -> usize {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTensorSpline>()?;
+    let _ = MAIN_THREAD.set(std::thread::current().id());
+    bsolid_core::limits::set_interrupt_hook(interrupted);
     m.add_function(wrap_pyfunction!(set_max_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(max_bytes, m)?)?;
     m.add("MAX_DEGREE", bsolid_core::limits::MAX_DEGREE)?;

@@ -1,0 +1,54 @@
+"""Long work can be interrupted (docs/limits.md): the core asks Python's
+signal handlers between blocks of work, so Ctrl-C stops a long call with
+KeyboardInterrupt. Each case runs in its own process; a SIGINT arrives one
+second in, and the call, which would run for minutes, must stop long before.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+SCRIPT = """
+import signal, time
+import numpy as np, bsolid
+from bsolid import shapes
+# degree 8 in every direction: the general kernels, about 1e-5 s a point here
+s = shapes.box().elevate_degree(0, 7).elevate_degree(1, 7).elevate_degree(2, 7)
+{setup}
+signal.signal(signal.SIGALRM, lambda *a: signal.raise_signal(signal.SIGINT))
+signal.setitimer(signal.ITIMER_REAL, 1.0)
+t = time.monotonic()
+try:
+    {call}
+    print("finished", time.monotonic() - t)
+except KeyboardInterrupt:
+    print("interrupted", time.monotonic() - t)
+"""
+
+# uninterrupted, measured here: evaluate 35 s, jacobian 66 s, the grid 180 s
+CASES = {
+    "evaluate": ("x = np.random.default_rng(0).uniform(0, 1, (20_000_000, 3))", "s.evaluate(x)"),
+    "jacobian": ("x = np.random.default_rng(0).uniform(0, 1, (20_000_000, 3))", "s.jacobian(x)"),
+    # a rational solid of degree (7, 8, 8): a second derivative on 300^3 points takes minutes
+    "evaluate_grid": (
+        "s = shapes.torus().elevate_degree(0, 6).elevate_degree(1, 6).elevate_degree(2, 6); g = np.linspace(0, 1, 300)",
+        "s.evaluate_grid(g, g, g, deriv=(2, 2, 2))",
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_ctrl_c_stops_long_calls(name):
+    setup, call = CASES[name]
+    code = SCRIPT.format(setup=setup, call=call)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    word, seconds = r.stdout.split()
+    assert word == "interrupted", r.stdout
+    # the uninterrupted call takes minutes; stopping within a block's time
+    # is well under this bound even on a loaded machine
+    assert float(seconds) < 30, r.stdout
