@@ -57,7 +57,28 @@ class _TensorProduct:
         raise AttributeError(f"{type(self).__name__} is immutable")
 
     def __reduce__(self):
+        state = self._net_state()
+        if state is not None:
+            # the result of an operation evaluates from its homogeneous net:
+            # the copy takes that net, so it evaluates bit for bit the same
+            return (_rebuild_from_net, (type(self), state))
         return (_rebuild, (type(self), self.control_points, self.degree, self.knots, self.weights, self.closed))
+
+    def _net_state(self):
+        """The homogeneous net this spline evaluates from, when that net is
+        primary (the result of refinement or another operation), as a dict of
+        plain values: what a copy needs to evaluate bit for bit the same.
+        None for a spline built from control points (they rebuild the net)."""
+        h = self._s.homogeneous
+        if h is None:
+            return None
+        net, scale = h
+        s = self._s
+        return {
+            "dim": s.dim, "degree": list(s.degree), "knots": [list(k) for k in s.knots],
+            "n": list(s.control_points.shape[:-1]), "closed": list(s.closed), "rational": s.rational,
+            "net": np.asarray(net), "weight_scale": float(scale),
+        }
 
     def __eq__(self, other):
         if type(other) is not type(self):
@@ -417,6 +438,20 @@ def _wrap(core):
     """A Python face for a core spline, by its number of directions."""
     cls = {1: BSplineCurve, 2: BSplineSurface, 3: BSplineSolid}[core.ndir]
     obj = cls.__new__(cls)
+    object.__setattr__(obj, "_s", core)
+    return obj
+
+
+def _rebuild_from_net(cls, state):
+    """A spline from :meth:`_TensorProduct._net_state` (pickles, files)."""
+    obj = object.__new__(cls)
+    core = _core.TensorSpline.from_homogeneous(
+        int(state["dim"]), [int(p) for p in state["degree"]], [[float(x) for x in k] for k in state["knots"]],
+        [int(n) for n in state["n"]], [bool(c) for c in state["closed"]], bool(state["rational"]),
+        np.ascontiguousarray(state["net"], dtype=np.float64), float(state["weight_scale"]),
+    )
+    if core.ndir != cls._NDIR:
+        raise ValueError(f"{cls.__name__} needs {cls._NDIR} directions, got {core.ndir}")
     object.__setattr__(obj, "_s", core)
     return obj
 

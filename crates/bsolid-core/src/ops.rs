@@ -122,6 +122,7 @@ impl TensorSpline {
             net,
             stride: c,
             wscale: self.wscale,
+            derived: true,
         })
     }
 
@@ -751,6 +752,7 @@ impl TensorSpline {
                 points: cp,
                 weights: self.weights().map(<[f64]>::to_vec),
             }),
+            derived: false,
             ..self.clone()
         };
         s.build_net()?;

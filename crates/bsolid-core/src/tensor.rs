@@ -284,6 +284,9 @@ pub struct TensorSpline {
     pub(crate) stride: usize,
     /// The power of two the weights are multiplied by inside `net`.
     pub(crate) wscale: f64,
+    /// Whether `net` is what the spline is (the result of an operation, its
+    /// user data derived from it), rather than computed from the user's data.
+    pub(crate) derived: bool,
 }
 
 /// Control points (C order, `dim` per point) and weights in the user's form.
@@ -453,9 +456,100 @@ impl TensorSpline {
             net: Vec::new(),
             stride: 0,
             wscale: 1.0,
+            derived: false,
         };
         spline.build_net()?;
         Ok(spline)
+    }
+
+    /// The homogeneous net the spline evaluates from and its weight scale,
+    /// when that net is primary (the spline is the result of an operation and
+    /// its control points are derived from the net): what a file or a pickle
+    /// must store for the copy to evaluate bit for bit the same. `None` for a
+    /// spline built from control points, which rebuild the same net.
+    pub fn homogeneous(&self) -> Option<(&[f64], f64)> {
+        self.derived.then_some((&self.net[..], self.wscale))
+    }
+
+    /// A spline from a homogeneous net as [`Self::homogeneous`] gives it: the
+    /// directions as stored (`knots` of the wrapped net for closed ones, as
+    /// [`Direction::knots`]), `n` user control points per direction, and the
+    /// net of `(w P, w)` (or `P` when not `rational`) over the wrapped net,
+    /// C order, with the weights multiplied by `wscale`.
+    ///
+    /// # Errors
+    /// Any knot rule, a net of the wrong length, a value not finite, a weight
+    /// not positive, or a `wscale` that is not a positive power of two.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_homogeneous(
+        dim: usize,
+        degree: &[usize],
+        knots: &[&[f64]],
+        n: &[usize],
+        closed: &[bool],
+        rational: bool,
+        net: &[f64],
+        wscale: f64,
+    ) -> Result<TensorSpline> {
+        let ndir = degree.len();
+        if !(1..=3).contains(&ndir) || knots.len() != ndir || n.len() != ndir || closed.len() != ndir {
+            return Err(Error::Invalid {
+                param: "degree".into(),
+                message: format!("needs 1 to 3 directions with knots, counts and closed flags each, got {ndir}"),
+            });
+        }
+        if dim == 0 {
+            return Err(Error::Invalid {
+                param: "dim".into(),
+                message: "must be at least 1, got 0".into(),
+            });
+        }
+        let mut dirs = [Direction::trivial(), Direction::trivial(), Direction::trivial()];
+        for d in 0..ndir {
+            let pre = dir_prefix(ndir, d);
+            crate::limits::check_degree(&pre, degree[d] as i64)?;
+            if closed[d] {
+                validate_periodic(&pre, knots[d], n[d], degree[d])?;
+            } else {
+                validate(&pre, knots[d], n[d], degree[d])?;
+            }
+            dirs[d] = Direction::new(degree[d], knots[d].to_vec(), n[d], closed[d]);
+        }
+        let stride = dim + usize::from(rational);
+        let shape: Vec<usize> = dirs.iter().map(|d| d.n_net()).collect();
+        let expected = shape.iter().product::<usize>() * stride;
+        if net.len() != expected {
+            return Err(Error::Invalid {
+                param: "net".into(),
+                message: format!("must have {expected} values for net shape {shape:?} and stride {stride}, got {}", net.len()),
+            });
+        }
+        crate::error::check_finite("net", net, &[net.len()])?;
+        if rational {
+            if let Some(k) = net.iter().skip(dim).step_by(stride).position(|&w| !(w > 0.0)) {
+                return Err(Error::NonPositiveWeight {
+                    at: format!("net point {k}"),
+                    value: net[k * stride + dim],
+                });
+            }
+        }
+        let e = wscale.log2();
+        if !(wscale > 0.0 && wscale.is_finite() && e == e.round()) {
+            return Err(Error::Invalid {
+                param: "wscale".into(),
+                message: format!("must be a positive power of two, got {wscale}"),
+            });
+        }
+        Ok(TensorSpline {
+            ndir,
+            dim,
+            dirs,
+            user: OnceLock::new(),
+            net: net.to_vec(),
+            stride,
+            wscale,
+            derived: true,
+        })
     }
 
     fn direction(
@@ -1407,11 +1501,7 @@ impl TensorSpline {
             .map(|d| BasisMatrix::new(&self.dirs[d], grids[d], set.max[d]))
             .collect();
         let [n2, n3] = [self.dirs[1].n_net(), self.dirs[2].n_net()];
-        let [p, q, r] = [
-            self.dirs[0].degree,
-            self.dirs[1].degree,
-            self.dirs[2].degree,
-        ];
+        let [p, r] = [self.dirs[0].degree, self.dirs[2].degree];
         let nset = set.indices.len();
         // A single multi-index with a single output (a value, or one derivative of a
         // polynomial spline) needs no quotient-rule table: contract and divide in place.
@@ -1435,34 +1525,10 @@ impl TensorSpline {
                     let su = mats[0].spans[a];
                     for (mi, m) in set.indices.iter().enumerate() {
                         // u: t1[j, k, :] = sum_i Bu[a, i] P[su - p + i, j, k, :]
-                        let bu = mats[0].row(a, m[0]);
-                        let slab = |i: usize| {
-                            &self.net[(su - p + i) * n2 * n3 * c..(su - p + i + 1) * n2 * n3 * c]
-                        };
-                        t1.clear();
-                        t1.extend(slab(0).iter().map(|&y| bu[0] * y));
-                        for (i, &b) in bu.iter().enumerate().skip(1) {
-                            for (x, &y) in t1.iter_mut().zip(slab(i)) {
-                                *x = fma(b, y, *x);
-                            }
-                        }
                         // v: t2[b, k, :] = sum_j Bv[b, j] t1[sv - q + j, k, :]
-                        for bi in 0..mv {
-                            let sv = mats[1].spans[bi];
-                            let bv = mats[1].row(bi, m[1]);
-                            if bi == 0 {
-                                t2.clear();
-                            }
-                            let src =
-                                |j: usize| &t1[(sv - q + j) * n3 * c..(sv - q + j + 1) * n3 * c];
-                            t2.extend(src(0).iter().map(|&y| bv[0] * y));
-                            let dst = &mut t2[bi * n3 * c..(bi + 1) * n3 * c];
-                            for (j, &b) in bv.iter().enumerate().skip(1) {
-                                for (x, &y) in dst.iter_mut().zip(src(j)) {
-                                    *x = fma(b, y, *x);
-                                }
-                            }
-                        }
+                        let bu = mats[0].row(a, m[0]);
+                        let (slab, run) = (n2 * n3 * c, n3 * c);
+                        kernels::grid_uv(&self.net, bu, su - p, slab, &mats[1], m[1], run, t1, t2);
                         // w: hom[mi, b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]
                         if fused {
                             // one multi-index, one output: contract and finish straight into `o`
@@ -1471,21 +1537,8 @@ impl TensorSpline {
                             )
                             .map(|k| (a, k));
                         }
-                        for bi in 0..mv {
-                            for g in 0..mw {
-                                let sw = mats[2].spans[g];
-                                let bw = mats[2].row(g, m[2]);
-                                let base = (mi * mv * mw + bi * mw + g) * c;
-                                let dst = &mut hom[base..base + c];
-                                dst.fill(0.0);
-                                let src = &t2[(bi * n3 + sw - r) * c..(bi * n3 + sw + 1) * c];
-                                for (k, &b) in bw.iter().enumerate() {
-                                    for (x, &y) in dst.iter_mut().zip(&src[k * c..(k + 1) * c]) {
-                                        *x = fma(b, y, *x);
-                                    }
-                                }
-                            }
-                        }
+                        let hom = &mut hom[mi * mv * mw * c..(mi + 1) * mv * mw * c];
+                        kernels::grid_w_hom(c, t2, &mats[2], m[2], mv, n3, hom);
                     }
                     let o = &mut buf[..];
                     for bi in 0..mv {

@@ -173,6 +173,38 @@ impl PyTensorSpline {
             .map(|d| d.knots().to_vec())
             .collect()
     }
+    /// The homogeneous net the spline evaluates from (flat) and its weight
+    /// scale, when that net is primary (the result of an operation); else None.
+    #[getter]
+    fn homogeneous<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<(Bound<'py, PyArrayDyn<f64>>, f64)>> {
+        self.inner
+            .homogeneous()
+            .map(|(net, scale)| Ok((to_array(py, net.to_vec(), vec![net.len()])?, scale)))
+            .transpose()
+    }
+
+    /// A spline from what `homogeneous` gives (see the core's `from_homogeneous`).
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    fn from_homogeneous(
+        dim: usize,
+        degree: Vec<usize>,
+        knots: Vec<Vec<f64>>,
+        n: Vec<usize>,
+        closed: Vec<bool>,
+        rational: bool,
+        net: PyReadonlyArrayDyn<'_, f64>,
+        wscale: f64,
+    ) -> PyResult<Self> {
+        let k: Vec<&[f64]> = knots.iter().map(Vec::as_slice).collect();
+        let net = slice(&net, "net")?;
+        TensorSpline::from_homogeneous(dim, &degree, &k, &n, &closed, rational, net, wscale)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
+    }
     #[getter]
     fn domain(&self) -> Vec<(f64, f64)> {
         self.inner.directions().iter().map(|d| d.domain()).collect()
