@@ -190,11 +190,9 @@ def test_refined_nurbs_round_trips_its_user_data(tmp_path):
     _same_bits(s, bsolid.load(path))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the binding can neither give the homogeneous net a refined NURBS evaluates from nor build a spline from one "
-    "(needs _core.TensorSpline.homogeneous_net and a TensorSpline.from_net constructor); files and pickles store "
-    "the derived control points, whose w * P differs from the net in the last bit"))
 def test_refined_nurbs_evaluates_bit_for_bit_after_save_load_and_pickle(tmp_path):
+    # the file stores the homogeneous net the object evaluates from (the
+    # derived control points alone rebuild a net that differs in the last bit)
     import copy
     import pickle
 
@@ -206,3 +204,25 @@ def test_refined_nurbs_evaluates_bit_for_bit_after_save_load_and_pickle(tmp_path
     assert bsolid.load(path).evaluate(x).tobytes() == want
     assert pickle.loads(pickle.dumps(s)).evaluate(x).tobytes() == want
     assert copy.deepcopy(s).evaluate(x).tobytes() == want
+
+
+def test_a_stale_net_gives_way_to_edited_points(tmp_path):
+    s = _refined_nurbs()
+    path = tmp_path / "r.json"
+    bsolid.save(path, s)
+    doc = json.loads(path.read_text())
+    assert "homogeneous" in doc["items"][0]
+    assert "homogeneous" not in bsolid.to_dict(shapes.torus())["items"][0]  # built from points: they are the net
+    doc["items"][0]["control_points"][0][0][0][0] += 0.5  # edited by hand
+    path.write_text(json.dumps(doc))
+    back = bsolid.load(path)
+    assert back.control_points[0, 0, 0, 0] == s.control_points[0, 0, 0, 0] + 0.5
+    for edit, match in [(lambda h: h.update(net=h["net"][:-1]), r"items\[0\]\.homogeneous: .*net must have"),
+                        (lambda h: h.update(weight_scale=3.0), r"items\[0\]\.homogeneous: .*power of two"),
+                        (lambda h: h["net"].__setitem__(0, "1"), r"items\[0\]\.homogeneous\.net\[0\] must be a number, got a string"),
+                        (lambda h: h.update(weight_scale=True), r"items\[0\]\.homogeneous\.weight_scale must be a number, got a boolean")]:
+        d = json.loads(json.dumps(doc))
+        edit(d["items"][0]["homogeneous"])
+        path.write_text(json.dumps(d))
+        with pytest.raises(io.FileFormatError, match=match):
+            bsolid.load(path)

@@ -104,6 +104,13 @@ def _spline_dict(s, name=None, metadata=None):
         "weights": None if s.weights is None else np.asarray(s.weights).tolist(),
         "metadata": dict(metadata or {}),
     }
+    state = s._net_state() if s.rational else None
+    if state is not None:
+        # the result of an operation evaluates from its homogeneous net; the
+        # control points above are derived from it, and w * P would rebuild a
+        # net that differs in the last bit: the net itself makes the reader's
+        # spline evaluate bit for bit the same
+        d["homogeneous"] = {"net": np.asarray(state["net"]).tolist(), "weight_scale": float(state["weight_scale"])}
     return d
 
 
@@ -402,7 +409,34 @@ def _item(d, where, count):
         s = KINDS[kind](cp, degree=deg, knots=[k.tolist() for k in knots] if nd > 1 else knots[0].tolist(), weights=weights, closed=cl if nd > 1 else cl[0])
     except (ValueError, TypeError) as exc:
         raise FileFormatError(f"{where}: {exc}") from None
+    if d.get("homogeneous") is not None:
+        s = _from_net(s, d["homogeneous"], f"{where}.homogeneous", count)
     return Entry(name, s, meta)
+
+
+def _from_net(s, h, where, count):
+    """The spline that evaluates from the stored homogeneous net, when that net
+    derives exactly the stored control points and weights; else ``s`` (built
+    from the points: the points are the file's public data, and an edited
+    point wins over a stale net)."""
+    from .splines import _rebuild_from_net
+
+    if not isinstance(h, dict):
+        raise FileFormatError(f"{where} must be an object, got {_kind(h)}")
+    net = _array(_field(h, "net", where, list), 1, f"{where}.net", count)
+    scale = _number(_field(h, "weight_scale", where, None), f"{where}.weight_scale")
+    if not s.rational:
+        raise FileFormatError(f"{where} is given for a spline without weights")
+    core = s._s
+    state = {"dim": core.dim, "degree": list(core.degree), "knots": [list(k) for k in core.knots], "n": list(s.shape),
+             "closed": list(core.closed), "rational": True, "net": net, "weight_scale": scale}
+    try:
+        t = _rebuild_from_net(type(s), state)
+    except (ValueError, TypeError) as exc:
+        raise FileFormatError(f"{where}: {exc}") from None
+    same = (np.asarray(t.control_points).tobytes() == np.asarray(s.control_points).tobytes()
+            and np.asarray(t.weights).tobytes() == np.asarray(s.weights).tobytes())
+    return t if same else s
 
 
 def from_dict(doc) -> Model:
