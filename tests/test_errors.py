@@ -37,6 +37,8 @@ CASES = [
     ("inf weight", lambda: S(CP, weights=np.full((5, 5, 5), np.inf)), ValueError, r"weights must be finite, got inf at \[0, 0, 0\]"),
     ("weights shape", lambda: S(CP, weights=np.ones((5, 5))), ValueError, r"weights must have the control net's shape \(5, 5, 5\), got shape \(5, 5\)"),
     # knots
+    ("knot width overflows", lambda: bsolid.BSplineCurve([[0.0], [1.0]], degree=1, knots=[-1e308, -1e308, 1e308, 1e308]), ValueError, r"knots must span a finite width, but 1e\+?308 - -1e\+?308 overflows float64"),
+    ("degree above 64", lambda: bsolid.BSplineCurve(np.zeros((70, 1)), degree=65), ValueError, r"degree must be at most 64, got 65"),
     ("NaN knot", lambda: S(CP, degree=2, knots=[[0, 0, 0, np.nan, 1, 1, 1, 1], None, None]), ValueError, r"u-direction knots must be finite, got NaN at \[3\]"),
     ("decreasing knots", lambda: S(CP, degree=2, knots=[None, [0, 0, 0, 1, 0.5, 1, 1, 1], None]), ValueError, r"v-direction knots must be non-decreasing, got knots\[3\] = 1 > knots\[4\] = 0.5"),
     ("knot count", lambda: S(CP, degree=2, knots=[None, [0, 0, 0, 1, 1, 1, 1], None]), ValueError, r"v-direction has 5 control points and degree 2, so it needs 8 knots, got 7"),

@@ -13,7 +13,8 @@ use crate::error::{check_finite, Error, Result};
 ///
 /// The rules, in the order they are checked: exactly `n + degree + 1` knots;
 /// every knot finite; non-decreasing; a non-empty domain
-/// `knots[degree] < knots[n]`; the first and the last knot value repeated at
+/// `knots[degree] < knots[n]`; a finite width `knots[last] - knots[0]`; the
+/// first and the last knot value repeated at
 /// most `degree + 1` times, any other value at most `max(degree, 1)` times.
 ///
 /// `dir` prefixes every message (e.g. `"v-direction "`, or `""`).
@@ -61,6 +62,17 @@ pub fn validate(dir: &str, knots: &[f64], n: usize, degree: usize) -> Result<()>
             hi_index: n,
             lo,
             hi,
+        });
+    }
+    let (first, last) = (knots[0], knots[knots.len() - 1]);
+    if !(last - first).is_finite() {
+        return Err(Error::Invalid {
+            param: format!("{dir}knots"),
+            message: format!(
+                "must span a finite width, but {} - {} overflows float64",
+                crate::error::Num(last),
+                crate::error::Num(first)
+            ),
         });
     }
     let first = knots[0];
