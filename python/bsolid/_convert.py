@@ -104,13 +104,17 @@ def knots_per_direction(knots, ndir: int) -> list:
         return [None] * ndir
     if not _is_sequence(knots):
         raise TypeError(f"knots must be a sequence of numbers or one per direction, got {type(knots).__name__}")
+    if isinstance(knots, np.ndarray) and knots.ndim == 1:
+        # one vector for every direction, converted once (no Python list of
+        # its values: the core checks its length before anything else)
+        return [as_float_array(knots, "knots")] * ndir
     items = list(knots)
     nested = len(items) > 0 and all(k is None or _is_sequence(k) for k in items)
     if not nested:
         vec = as_float_array(items, "knots")
         if vec.ndim != 1:
             raise ValueError(f"knots must be a flat sequence of numbers, got shape {vec.shape}")
-        return [vec.tolist()] * ndir
+        return [vec] * ndir
     if len(items) != ndir:
         raise ValueError(f"knots must be one knot vector or one per direction ({ndir}), got {len(items)} vectors")
     out = []
@@ -122,5 +126,5 @@ def knots_per_direction(knots, ndir: int) -> list:
         vec = as_float_array(k, label)
         if vec.ndim != 1:
             raise ValueError(f"{label} must be a flat sequence of numbers, got shape {vec.shape}")
-        out.append(vec.tolist())
+        out.append(vec)
     return out

@@ -120,7 +120,7 @@ impl PyTensorSpline {
         control_points: PyReadonlyArrayDyn<'_, f64>,
         weights: Option<PyReadonlyArrayDyn<'_, f64>>,
         degree: Vec<Option<i64>>,
-        knots: Vec<Option<Vec<f64>>>,
+        knots: Vec<Option<PyReadonlyArray1<'_, f64>>>,
         closed: Vec<bool>,
     ) -> PyResult<Self> {
         let cshape = control_points.shape().to_vec();
@@ -130,7 +130,14 @@ impl PyTensorSpline {
             Some(w) => Some(slice(w, "weights")?),
             None => None,
         };
-        let knot_refs: Vec<Option<&[f64]>> = knots.iter().map(|k| k.as_deref()).collect();
+        let knot_refs: Vec<Option<&[f64]>> = knots
+            .iter()
+            .map(|k| {
+                k.as_ref()
+                    .map(|a| a.as_slice().map_err(|_| PyValueError::new_err("knots must be contiguous float64")))
+                    .transpose()
+            })
+            .collect::<PyResult<_>>()?;
         let input = SplineInput {
             ndir,
             control_shape: &cshape,
