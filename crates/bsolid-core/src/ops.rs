@@ -225,7 +225,7 @@ impl TensorSpline {
         )?;
         if !dir.closed {
             let m = dir.n_net();
-            let mut eye = vec![0.0; m * m];
+            let mut eye = crate::limits::try_filled(m * m, 0.0)?;
             for i in 0..m {
                 eye[i * m + i] = 1.0;
             }
@@ -258,7 +258,7 @@ impl TensorSpline {
         let seam = tau[mid * n + p];
         // the unrolled identity: unrolled point j is the user's point j mod n
         let m = periods * n + p;
-        let mut eye = vec![0.0; m * n];
+        let mut eye = crate::limits::try_filled(m * n, 0.0)?;
         for j in 0..m {
             eye[j * n + j % n] = 1.0;
         }

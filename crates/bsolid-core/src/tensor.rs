@@ -326,7 +326,8 @@ pub(crate) fn kind_name(ndir: usize) -> &'static str {
 
 /// A vector of `len` values filled by `fill`.
 fn filled(len: usize, fill: impl FnOnce(&mut [f64]) -> Result<()>) -> Result<Vec<f64>> {
-    let mut v = vec![0.0; len];
+    crate::limits::check("params", "the result", &[len], 8)?;
+    let mut v = crate::limits::try_filled(len, 0.0)?;
     fill(&mut v)?;
     Ok(v)
 }
