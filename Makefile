@@ -7,7 +7,7 @@ export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml $(wildcard Cargo.lock)
 
-.PHONY: all demo test test-rust test-python bench lint clean
+.PHONY: all demo test test-rust test-python bench lint wheel clean
 
 all: test
 
@@ -29,13 +29,13 @@ demo: $(VENV)/.built
 
 test: test-rust test-python
 
-# The core twice: built for this CPU (as the extension is: AVX2, FMA), and
-# for baseline x86-64, where the kernels take their non-FMA branches.
+# The core's tests on the kernels this CPU gets (AVX-512 or AVX2+FMA where it
+# has them), then the same build again with BSOLID_SIMD=baseline: the kernels'
+# baseline copies (no FMA), as on a CPU without AVX2 (docs/architecture.md,
+# "Build flags").
 test-rust:
 	cargo test -p bsolid-core --quiet
-ifeq ($(shell uname -m),x86_64)
-	RUSTFLAGS="-C target-cpu=x86-64" cargo test -p bsolid-core --quiet --target-dir target/portable
-endif
+	BSOLID_SIMD=baseline cargo test -p bsolid-core --quiet
 
 test-python: $(VENV)/.built
 	$(PY) -m pytest -q
@@ -44,6 +44,15 @@ test-python: $(VENV)/.built
 bench: $(VENV)/.built
 	$(PY) benchmarks/run.py
 	cargo bench -p bsolid-core --bench evaluate
+
+# An abi3 wheel (every CPython >= 3.11 on this platform) into dist/: baseline
+# x86-64 code with the kernels' AVX2+FMA and AVX-512 copies chosen at run
+# time, so it runs on any x86-64 CPU. Then its machine code is checked and it is installed in a
+# fresh venv, with no Rust on PATH, for a smoke test (scripts/wheel_check.sh).
+wheel: $(VENV)/.venv-ok
+	rm -f dist/bsolid-*.whl
+	$(VENV)/bin/maturin build --release --out dist
+	scripts/wheel_check.sh dist/bsolid-*.whl
 
 lint: $(VENV)/.built
 	cargo clippy --workspace --all-targets -- -D warnings

@@ -27,6 +27,7 @@ pub mod mesh;
 pub mod ops;
 mod refine;
 pub mod shapes;
+pub mod simd;
 pub mod tensor;
 
 pub use error::{Error, Result};

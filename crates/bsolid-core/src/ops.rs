@@ -13,7 +13,10 @@ use crate::knots::{validate, validate_periodic};
 use crate::refine::FatCurve;
 use std::sync::OnceLock;
 
-use crate::tensor::{dir_prefix, fma, Direction, TensorSpline, UserNet, DIRECTION_NAMES};
+use crate::simd::{self, Kernel};
+use crate::tensor::{
+    dir_prefix, extend_combination, fma, Direction, TensorSpline, UserNet, DIRECTION_NAMES,
+};
 
 /// An operation on an unrolled closed direction: the curve, its unrolled
 /// knots, the number of periods and the points per period.
@@ -333,34 +336,14 @@ impl TensorSpline {
             8,
         )?;
         let mut net = crate::limits::try_with_capacity(outer * rows * inner)?;
-        let src_block = shape[axis] * inner;
-        match inner {
-            // the last axis: each "point" is one homogeneous control point
-            1 => apply_small::<1>(&self.net, &mut net, &nz, outer, src_block),
-            2 => apply_small::<2>(&self.net, &mut net, &nz, outer, src_block),
-            3 => apply_small::<3>(&self.net, &mut net, &nz, outer, src_block),
-            4 => apply_small::<4>(&self.net, &mut net, &nz, outer, src_block),
-            _ => {
-                for o in 0..outer {
-                    let src = &self.net[o * src_block..(o + 1) * src_block];
-                    let slab = |j: usize| &src[j * inner..(j + 1) * inner];
-                    for row in &nz {
-                        let start = net.len();
-                        match row.split_first() {
-                            None => net.resize(start + inner, 0.0),
-                            Some((&(j, v), rest)) => {
-                                net.extend(slab(j).iter().map(|&y| v * y));
-                                for &(j, v) in rest {
-                                    for (x, &y) in net[start..].iter_mut().zip(slab(j)) {
-                                        *x = fma(v, y, *x);
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        simd::dispatch(Apply {
+            src_net: &self.net,
+            net: &mut net,
+            nz: &nz,
+            outer,
+            src_block: shape[axis] * inner,
+            inner,
+        });
         let mut new_shape = shape;
         new_shape[axis] = dir.n_net();
         debug_assert_eq!(new_shape[axis], rows);
@@ -925,8 +908,57 @@ pub fn split_affine(
     })
 }
 
+/// The product of `apply_along`: the operator's non-zeros `nz` (per result
+/// row) applied to each of `outer` blocks of `src_block` values of the
+/// source net, in rows of `inner` values, appended to `net`.
+struct Apply<'a> {
+    src_net: &'a [f64],
+    net: &'a mut Vec<f64>,
+    nz: &'a [Vec<(usize, f64)>],
+    outer: usize,
+    src_block: usize,
+    inner: usize,
+}
+
+impl Kernel for Apply<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const F: bool>(self) {
+        let Apply {
+            src_net,
+            net,
+            nz,
+            outer,
+            src_block,
+            inner,
+        } = self;
+        match inner {
+            // the last axis: each "point" is one homogeneous control point
+            1 => apply_small::<F, 1>(src_net, net, nz, outer, src_block),
+            2 => apply_small::<F, 2>(src_net, net, nz, outer, src_block),
+            3 => apply_small::<F, 3>(src_net, net, nz, outer, src_block),
+            4 => apply_small::<F, 4>(src_net, net, nz, outer, src_block),
+            _ => {
+                for o in 0..outer {
+                    let src = &src_net[o * src_block..(o + 1) * src_block];
+                    for row in nz {
+                        if row.is_empty() {
+                            net.resize(net.len() + inner, 0.0);
+                        }
+                        let terms = row
+                            .iter()
+                            .map(|&(j, v)| (v, &src[j * inner..(j + 1) * inner]));
+                        extend_combination::<F>(net, terms);
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// `apply_along` for rows of `C` values (the last axis): fixed-size inner loops.
-fn apply_small<const C: usize>(
+#[inline(always)]
+fn apply_small<const F: bool, const C: usize>(
     src_net: &[f64],
     net: &mut Vec<f64>,
     nz: &[Vec<(usize, f64)>],
@@ -939,7 +971,7 @@ fn apply_small<const C: usize>(
             let mut acc = [0.0; C];
             for &(j, v) in row {
                 for c in 0..C {
-                    acc[c] = fma(v, src[j * C + c], acc[c]);
+                    acc[c] = fma::<F>(v, src[j * C + c], acc[c]);
                 }
             }
             net.extend_from_slice(&acc);
@@ -950,6 +982,60 @@ fn apply_small<const C: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The refinement product's compiled copies agree: the AVX2+FMA and
+    /// AVX-512 copies bit for bit with the same fused arithmetic outside
+    /// them, the baseline copy to rounding; rows of 1 to 4 values (fixed-size loops) and of 11
+    /// (the general loop), empty operator rows included.
+    #[test]
+    fn refinement_product_is_the_same_on_both_instruction_sets() {
+        use crate::simd::{fused_on, run_on, Isa};
+        let (outer, cols) = (3, 9);
+        let nz: Vec<Vec<(usize, f64)>> = (0..12)
+            .map(|i| {
+                (0..cols)
+                    .filter(|j| (i + j) % 3 != 0 && i != 5)
+                    .map(|j| (j, (f64::from((i * cols + j) as u32) * 0.71).sin()))
+                    .collect()
+            })
+            .collect();
+        let mut differ = false;
+        for inner in [1, 2, 3, 4, 11] {
+            let src: Vec<f64> = (0..outer * cols * inner)
+                .map(|i| (f64::from(i as u32) * 0.37).cos())
+                .collect();
+            let on = |isa| {
+                let mut net = Vec::new();
+                run_on(
+                    isa,
+                    Apply {
+                        src_net: &src,
+                        net: &mut net,
+                        nz: &nz,
+                        outer,
+                        src_block: cols * inner,
+                        inner,
+                    },
+                );
+                net
+            };
+            let (base, fused) = (on(Isa::Baseline), on(Isa::FusedInBaseline));
+            assert_eq!(base.len(), outer * nz.len() * inner);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for isa in [Isa::Avx2Fma, Isa::Avx512] {
+                let want = if fused_on(isa) { &fused } else { &base };
+                assert_eq!(bits(&on(isa)), bits(want), "inner {inner}, {isa:?}");
+            }
+            for (a, b) in base.iter().zip(&fused) {
+                assert!(
+                    (a - b).abs() <= 16.0 * f64::EPSILON,
+                    "inner {inner}: {a} vs {b}"
+                );
+            }
+            differ |= bits(&base) != bits(&fused);
+        }
+        assert!(differ, "the data must tell the copies apart");
+    }
 
     /// The user's points and weights of a refined spline, derived lazily from
     /// its net, rebuild the same spline: equal values, and equal (derived

@@ -16,12 +16,13 @@ use std::sync::OnceLock;
 use rayon::prelude::*;
 
 mod kernels;
-pub(crate) use kernels::fma;
 pub use kernels::Slot;
+pub(crate) use kernels::{extend_combination, fma};
 
 use crate::basis::{basis_funs_inv, ders_basis_funs, BasisScratch};
 use crate::error::{check_finite, fmt_shape, index_of, Error, Result};
 use crate::knots::{clamped_uniform, find_span, periodic_uniform, validate, validate_periodic};
+use crate::simd::{self, Kernel};
 
 /// Parameter names by direction.
 pub const PARAM_NAMES: [&str; 3] = ["u", "v", "w"];
@@ -727,7 +728,7 @@ impl TensorSpline {
     /// Checks a flat array of parameter rows (`ndir` values each).
     fn check_params(&self, params: &[f64]) -> Result<()> {
         let nd = self.ndir;
-        if params.len() % nd != 0 {
+        if !params.len().is_multiple_of(nd) {
             return Err(Error::Invalid {
                 param: "params".into(),
                 message: format!(
@@ -1095,38 +1096,17 @@ impl TensorSpline {
                     // the general kernels write a buffer in cache, copied out once
                     buf.resize(out.len(), 0.0);
                     let o = &mut buf[..];
-                    if jac {
-                        match self.stride {
-                            1 => self.jacobian_rows::<1>(p, o),
-                            2 => self.jacobian_rows::<2>(p, o),
-                            3 => self.jacobian_rows::<3>(p, o),
-                            _ => self.jacobian_rows::<4>(p, o),
-                        }
-                    } else if value && self.stride <= 4 {
-                        match (self.stride, self.is_rational()) {
-                            (1, false) => self.value_rows::<1>(p, o, false),
-                            (2, false) => self.value_rows::<2>(p, o, false),
-                            (3, false) => self.value_rows::<3>(p, o, false),
-                            (4, false) => self.value_rows::<4>(p, o, false),
-                            (2, true) => self.value_rows::<2>(p, o, true),
-                            (3, true) => self.value_rows::<3>(p, o, true),
-                            (4, true) => self.value_rows::<4>(p, o, true),
-                            _ => self.general_rows(p, set, s, o, per_point),
-                        }
-                    } else if direct && self.stride <= 4 {
-                        match (self.stride, self.is_rational()) {
-                            (1, false) => self.direct_rows::<1>(p, set, s, o, false),
-                            (2, false) => self.direct_rows::<2>(p, set, s, o, false),
-                            (3, false) => self.direct_rows::<3>(p, set, s, o, false),
-                            (4, false) => self.direct_rows::<4>(p, set, s, o, false),
-                            (2, true) => self.direct_rows::<2>(p, set, s, o, true),
-                            (3, true) => self.direct_rows::<3>(p, set, s, o, true),
-                            (4, true) => self.direct_rows::<4>(p, set, s, o, true),
-                            _ => self.general_rows(p, set, s, o, per_point),
-                        }
-                    } else {
-                        self.general_rows(p, set, s, o, per_point);
-                    }
+                    simd::dispatch(GeneralRows {
+                        spline: self,
+                        p,
+                        set,
+                        s,
+                        o: &mut *o,
+                        per_point,
+                        jac,
+                        value,
+                        direct,
+                    });
                     kernels::copy_checked(o, out, per_point).map(|k| chunk * CHUNK + k)
                 },
             )
@@ -1148,6 +1128,7 @@ impl TensorSpline {
 
     /// Rows of points: values only, every degree below `MAXP`. Stack arrays
     /// for spans and basis values, the contraction in registers.
+    #[inline(always)]
     fn value_rows<const C: usize>(&self, p: &[f64], o: &mut [f64], rational: bool) {
         let nd = self.ndir;
         let dim = self.dim;
@@ -1215,6 +1196,7 @@ impl TensorSpline {
     /// Rows of Jacobians: values and first derivatives of every direction in
     /// one pass over the touched control points (the rows of the net are read
     /// once, not once per derivative), then the quotient rule.
+    #[inline(always)]
     fn jacobian_rows<const C: usize>(&self, p: &[f64], o: &mut [f64]) {
         let nd = self.ndir;
         let dim = self.dim;
@@ -1296,6 +1278,7 @@ impl TensorSpline {
     }
 
     /// Rows of points with a single multi-index and output, stride `C`.
+    #[inline(always)]
     fn direct_rows<const C: usize>(
         &self,
         p: &[f64],
@@ -1322,6 +1305,7 @@ impl TensorSpline {
     }
 
     /// Rows of points in general: the quotient-rule table of `set`.
+    #[inline(always)]
     fn general_rows(
         &self,
         p: &[f64],
@@ -1345,6 +1329,7 @@ impl TensorSpline {
     }
 
     /// Homogeneous derivatives of every multi-index of `set` at one point, into `s.hom`.
+    #[inline(always)]
     fn point(&self, t: [f64; 3], set: &DerivSet, s: &mut PointScratch) {
         // padded directions keep span 0 and the basis value 1 set at scratch creation
         let mut spans = [0usize; 3];
@@ -1571,6 +1556,72 @@ impl TensorSpline {
                     at,
                 })
             }
+        }
+    }
+}
+
+/// The general scattered kernels on one chunk of points (values, Jacobians
+/// and derivatives of every degree; see [`TensorSpline::scattered_block`]),
+/// as a [`Kernel`]: compiled for each instruction set, with the row
+/// functions inlined.
+struct GeneralRows<'a> {
+    spline: &'a TensorSpline,
+    p: &'a [f64],
+    set: &'a DerivSet,
+    s: &'a mut PointScratch,
+    o: &'a mut [f64],
+    per_point: usize,
+    jac: bool,
+    value: bool,
+    direct: bool,
+}
+
+impl Kernel for GeneralRows<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const F: bool>(self) {
+        let GeneralRows {
+            spline,
+            p,
+            set,
+            s,
+            o,
+            per_point,
+            jac,
+            value,
+            direct,
+        } = self;
+        if jac {
+            match spline.stride {
+                1 => spline.jacobian_rows::<1>(p, o),
+                2 => spline.jacobian_rows::<2>(p, o),
+                3 => spline.jacobian_rows::<3>(p, o),
+                _ => spline.jacobian_rows::<4>(p, o),
+            }
+        } else if value && spline.stride <= 4 {
+            match (spline.stride, spline.is_rational()) {
+                (1, false) => spline.value_rows::<1>(p, o, false),
+                (2, false) => spline.value_rows::<2>(p, o, false),
+                (3, false) => spline.value_rows::<3>(p, o, false),
+                (4, false) => spline.value_rows::<4>(p, o, false),
+                (2, true) => spline.value_rows::<2>(p, o, true),
+                (3, true) => spline.value_rows::<3>(p, o, true),
+                (4, true) => spline.value_rows::<4>(p, o, true),
+                _ => spline.general_rows(p, set, s, o, per_point),
+            }
+        } else if direct && spline.stride <= 4 {
+            match (spline.stride, spline.is_rational()) {
+                (1, false) => spline.direct_rows::<1>(p, set, s, o, false),
+                (2, false) => spline.direct_rows::<2>(p, set, s, o, false),
+                (3, false) => spline.direct_rows::<3>(p, set, s, o, false),
+                (4, false) => spline.direct_rows::<4>(p, set, s, o, false),
+                (2, true) => spline.direct_rows::<2>(p, set, s, o, true),
+                (3, true) => spline.direct_rows::<3>(p, set, s, o, true),
+                (4, true) => spline.direct_rows::<4>(p, set, s, o, true),
+                _ => spline.general_rows(p, set, s, o, per_point),
+            }
+        } else {
+            spline.general_rows(p, set, s, o, per_point);
         }
     }
 }

@@ -28,6 +28,7 @@ use std::mem::MaybeUninit;
 
 use super::{BasisMatrix, TensorSpline};
 use crate::basis::{basis_funs_fixed, ders_basis_funs, BasisScratch};
+use crate::simd::{self, Isa, Kernel};
 
 /// One output value of an evaluation: an `f64`, or a `MaybeUninit<f64>` of
 /// memory not yet initialised. Kernels only ever write their outputs.
@@ -66,15 +67,13 @@ pub(super) fn copy_checked<T: Slot>(src: &[f64], dst: &mut [T], per: usize) -> O
 /// Basis functions per direction handled here: degrees up to `MAXK - 1`.
 pub(super) const MAXK: usize = 4;
 
-/// `a * b + c`, fused (one rounding) where the target has FMA, else plain.
+/// `a * b + c`: fused (one rounding) in the code compiled for FMA
+/// (`FMA = true`, see [`crate::simd`]), else a multiply and an add.
 #[inline(always)]
-pub(crate) fn fma(a: f64, b: f64, c: f64) -> f64 {
-    #[cfg(target_feature = "fma")]
-    {
+pub(crate) fn fma<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
         a.mul_add(b, c)
-    }
-    #[cfg(not(target_feature = "fma"))]
-    {
+    } else {
         a * b + c
     }
 }
@@ -180,7 +179,7 @@ impl PowerForm {
     /// The `MAXK` basis values (zeros after the `p + 1` non-zero ones) of
     /// span `k` (counted from the first, `span - p`) at `t`.
     #[inline(always)]
-    fn eval(&self, k: usize, t: f64) -> [f64; MAXK] {
+    fn eval<const F: bool>(&self, k: usize, t: f64) -> [f64; MAXK] {
         let e = 2 * k + usize::from(t > self.mid[k]);
         let y = (t - self.origin[e]) * self.inv_h[k];
         let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
@@ -188,7 +187,7 @@ impl PowerForm {
         b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
         for m in (0..MAXK - 1).rev() {
             for i in 0..MAXK {
-                b[i] = fma(b[i], y, c[m * MAXK + i]);
+                b[i] = fma::<F>(b[i], y, c[m * MAXK + i]);
             }
         }
         b
@@ -198,7 +197,7 @@ impl PowerForm {
 impl PowerForm {
     /// [`Self::eval`] and the first derivatives, from the same Horner pass.
     #[inline(always)]
-    fn eval_d(&self, k: usize, t: f64) -> ([f64; MAXK], [f64; MAXK]) {
+    fn eval_d<const F: bool>(&self, k: usize, t: f64) -> ([f64; MAXK], [f64; MAXK]) {
         let e = 2 * k + usize::from(t > self.mid[k]);
         let inv_h = self.inv_h[k];
         let y = (t - self.origin[e]) * inv_h;
@@ -208,8 +207,8 @@ impl PowerForm {
         let mut d = [0.0; MAXK];
         for m in (0..MAXK - 1).rev() {
             for i in 0..MAXK {
-                d[i] = fma(d[i], y, b[i]);
-                b[i] = fma(b[i], y, c[m * MAXK + i]);
+                d[i] = fma::<F>(d[i], y, b[i]);
+                b[i] = fma::<F>(b[i], y, c[m * MAXK + i]);
             }
         }
         for di in &mut d {
@@ -222,23 +221,23 @@ impl PowerForm {
 /// Whether [`value_rows`] serves this spline.
 pub(super) fn fits(s: &TensorSpline) -> bool {
     s.stride <= 4
-        && s
-            .dirs
+        && s.dirs
             .iter()
             .all(|d| d.degree == 0 || (d.degree < MAXK && d.poly.ok))
 }
 
-/// Calls `$kernel::<C, KW, T>(s, p, o)` with the stride `C` and the w-width
-/// `KW` of the spline `s` as constants (a spline that [`fits`]).
+/// Runs the [`Kernel`] `$kernel::<C, KW, T>(s, p, o)` on the instruction
+/// set `$isa`, with the stride `C` and the w-width `KW` of the spline `s` as
+/// constants (a spline that [`fits`]).
 macro_rules! by_stride_and_width {
-    ($kernel:ident, $s:expr, $p:expr, $o:expr) => {{
+    ($isa:expr, $kernel:ident, $s:expr, $p:expr, $o:expr) => {{
         macro_rules! width {
             ($c:literal) => {
                 match $s.dirs[2].degree {
-                    0 => $kernel::<$c, 1, T>($s, $p, $o),
-                    1 => $kernel::<$c, 2, T>($s, $p, $o),
-                    2 => $kernel::<$c, 3, T>($s, $p, $o),
-                    _ => $kernel::<$c, 4, T>($s, $p, $o),
+                    0 => simd::run_on($isa, $kernel::<$c, 1, T>($s, $p, $o)),
+                    1 => simd::run_on($isa, $kernel::<$c, 2, T>($s, $p, $o)),
+                    2 => simd::run_on($isa, $kernel::<$c, 3, T>($s, $p, $o)),
+                    _ => simd::run_on($isa, $kernel::<$c, 4, T>($s, $p, $o)),
                 }
             };
         }
@@ -254,7 +253,34 @@ macro_rules! by_stride_and_width {
 /// Points at the parameter rows `p` into `o` (`dim` values per row), for a
 /// spline that [`fits`]. Returns the first row whose result is not finite.
 pub(super) fn value_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    by_stride_and_width!(rows_ck, s, p, o)
+    value_rows_on(simd::isa(), s, p, o)
+}
+
+/// [`value_rows`] on the instruction set `isa`.
+fn value_rows_on<T: Slot>(isa: Isa, s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
+    by_stride_and_width!(isa, Values, s, p, o)
+}
+
+/// The arguments of [`rows_ck`], as a [`Kernel`].
+struct Values<'a, const C: usize, const KW: usize, T>(&'a TensorSpline, &'a [f64], &'a mut [T]);
+
+impl<const C: usize, const KW: usize, T: Slot> Kernel for Values<'_, C, KW, T> {
+    type Output = Option<usize>;
+    #[inline(always)]
+    fn run<const F: bool>(self) -> Option<usize> {
+        rows_ck::<F, C, KW, T>(self.0, self.1, self.2)
+    }
+}
+
+/// The arguments of [`jac_ck`], as a [`Kernel`].
+struct Jacobians<'a, const C: usize, const KW: usize, T>(&'a TensorSpline, &'a [f64], &'a mut [T]);
+
+impl<const C: usize, const KW: usize, T: Slot> Kernel for Jacobians<'_, C, KW, T> {
+    type Output = Option<usize>;
+    #[inline(always)]
+    fn run<const F: bool>(self) -> Option<usize> {
+        jac_ck::<F, C, KW, T>(self.0, self.1, self.2)
+    }
 }
 
 /// Where the control points touched by one point lie: the net strides of u
@@ -296,7 +322,7 @@ impl Layout {
 }
 
 #[inline(always)]
-fn rows_ck<const C: usize, const KW: usize, T: Slot>(
+fn rows_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     s: &TensorSpline,
     p: &[f64],
     o: &mut [T],
@@ -356,13 +382,13 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
                         *k = dir.span(t) - dir.degree;
                     }
                     for (q, t) in ts.enumerate() {
-                        nb[d][q] = dir.poly.eval(ks[q], t);
+                        nb[d][q] = dir.poly.eval::<F>(ks[q], t);
                         bases[q] += ks[q] * step;
                     }
                 }
             }
         }
-        if let Some(q) = contract_batch::<C, KW, T>(
+        if let Some(q) = contract_batch::<F, C, KW, T>(
             net,
             &bases[..m],
             &nb,
@@ -384,14 +410,19 @@ fn rows_ck<const C: usize, const KW: usize, T: Slot>(
 /// row, `J[x][d] = d x / d u_d` row-major), for a spline that [`fits`].
 /// Returns the first row whose result is not finite.
 pub(super) fn jacobian_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    by_stride_and_width!(jac_ck, s, p, o)
+    jacobian_rows_on(simd::isa(), s, p, o)
+}
+
+/// [`jacobian_rows`] on the instruction set `isa`.
+fn jacobian_rows_on<T: Slot>(isa: Isa, s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
+    by_stride_and_width!(isa, Jacobians, s, p, o)
 }
 
 /// The Jacobian kernel: values and first derivatives of the homogeneous map
 /// in one pass over the touched control points (each w-run is contracted
 /// with the w values and the w derivatives), then the quotient rule.
 #[inline(always)]
-fn jac_ck<const C: usize, const KW: usize, T: Slot>(
+fn jac_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     s: &TensorSpline,
     p: &[f64],
     o: &mut [T],
@@ -430,7 +461,7 @@ fn jac_ck<const C: usize, const KW: usize, T: Slot>(
             for (q, t) in pb.chunks_exact(nd).map(|t| t[d]).enumerate() {
                 let k = dir.span(t) - dir.degree;
                 if dir.degree > 0 {
-                    (nb[d][q], db[d][q]) = dir.poly.eval_d(k, t);
+                    (nb[d][q], db[d][q]) = dir.poly.eval_d::<F>(k, t);
                 }
                 bases[q] += k * step;
             }
@@ -448,16 +479,16 @@ fn jac_ck<const C: usize, const KW: usize, T: Slot>(
                     let mut k1 = [0.0; C];
                     for k in 0..KW {
                         for c in 0..C {
-                            k0[c] = fma(nw4[k], row[k * C + c], k0[c]);
-                            k1[c] = fma(dw4[k], row[k * C + c], k1[c]);
+                            k0[c] = fma::<F>(nw4[k], row[k * C + c], k0[c]);
+                            k1[c] = fma::<F>(dw4[k], row[k * C + c], k1[c]);
                         }
                     }
                     let (b0, bu, bv) = (nu[i] * nv[j], du_[i] * nv[j], nu[i] * dv_[j]);
                     for c in 0..C {
-                        a[0][c] = fma(b0, k0[c], a[0][c]);
-                        a[1][c] = fma(bu, k0[c], a[1][c]);
-                        a[2][c] = fma(bv, k0[c], a[2][c]);
-                        a[3][c] = fma(b0, k1[c], a[3][c]);
+                        a[0][c] = fma::<F>(b0, k0[c], a[0][c]);
+                        a[1][c] = fma::<F>(bu, k0[c], a[1][c]);
+                        a[2][c] = fma::<F>(bv, k0[c], a[2][c]);
+                        a[3][c] = fma::<F>(b0, k1[c], a[3][c]);
                     }
                 }
             }
@@ -491,7 +522,7 @@ const BATCH: usize = 32;
 /// point and returns the first point that is not finite.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn contract_batch<const C: usize, const KW: usize, T: Slot>(
+fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
     net: &[f64],
     bases: &[usize],
     nb: &[[[f64; MAXK]; BATCH]; 3],
@@ -523,7 +554,7 @@ fn contract_batch<const C: usize, const KW: usize, T: Slot>(
             let mut ak = [0.0; C];
             for k in 0..KW {
                 for c in 0..C {
-                    ak[c] = fma(nw[k], row[k * C + c], ak[c]);
+                    ak[c] = fma::<F>(nw[k], row[k * C + c], ak[c]);
                 }
             }
             ak
@@ -535,14 +566,14 @@ fn contract_batch<const C: usize, const KW: usize, T: Slot>(
             for q in 0..4 {
                 let ak = w_run(o4[q]);
                 for c in 0..C {
-                    acc[q][c] = fma(b4[q], ak[c], acc[q][c]);
+                    acc[q][c] = fma::<F>(b4[q], ak[c], acc[q][c]);
                 }
             }
         }
         for (q, (&off, &b)) in offs_rest.iter().zip(nuv_rest).enumerate() {
             let ak = w_run(off);
             for c in 0..C {
-                acc[q][c] = fma(b, ak[c], acc[q][c]);
+                acc[q][c] = fma::<F>(b, ak[c], acc[q][c]);
             }
         }
         let mut a = [0.0; C];
@@ -586,15 +617,32 @@ pub(super) fn grid_w<T: Slot>(
     rational: bool,
     o: &mut [T],
 ) -> Option<usize> {
+    grid_w_on(simd::isa(), c, t2, bw, order, mv, n3, r, rational, o)
+}
+
+/// [`grid_w`] on the instruction set `isa`.
+#[allow(clippy::too_many_arguments)]
+fn grid_w_on<T: Slot>(
+    isa: Isa,
+    c: usize,
+    t2: &[f64],
+    bw: &BasisMatrix,
+    order: usize,
+    mv: usize,
+    n3: usize,
+    r: usize,
+    rational: bool,
+    o: &mut [T],
+) -> Option<usize> {
     macro_rules! go {
         ($c:literal, $r:literal) => {
             match r {
-                0 => grid_w_ck::<$c, 1, $r, T>(t2, bw, order, mv, n3, r, o),
-                1 => grid_w_ck::<$c, 2, $r, T>(t2, bw, order, mv, n3, r, o),
-                2 => grid_w_ck::<$c, 3, $r, T>(t2, bw, order, mv, n3, r, o),
-                3 => grid_w_ck::<$c, 4, $r, T>(t2, bw, order, mv, n3, r, o),
+                0 => simd::run_on(isa, WStage::<$c, 1, $r, T>(t2, bw, order, mv, n3, r, o)),
+                1 => simd::run_on(isa, WStage::<$c, 2, $r, T>(t2, bw, order, mv, n3, r, o)),
+                2 => simd::run_on(isa, WStage::<$c, 3, $r, T>(t2, bw, order, mv, n3, r, o)),
+                3 => simd::run_on(isa, WStage::<$c, 4, $r, T>(t2, bw, order, mv, n3, r, o)),
                 // any other width: the same loop with a run-time bound
-                _ => grid_w_ck::<$c, 0, $r, T>(t2, bw, order, mv, n3, r, o),
+                _ => simd::run_on(isa, WStage::<$c, 0, $r, T>(t2, bw, order, mv, n3, r, o)),
             }
         };
     }
@@ -606,6 +654,26 @@ pub(super) fn grid_w<T: Slot>(
         (2, true) => go!(2, true),
         (3, true) => go!(3, true),
         _ => go!(4, true),
+    }
+}
+
+/// The arguments of [`grid_w_ck`], as a [`Kernel`].
+struct WStage<'a, const C: usize, const KW: usize, const R: bool, T>(
+    &'a [f64],
+    &'a BasisMatrix,
+    usize,
+    usize,
+    usize,
+    usize,
+    &'a mut [T],
+);
+
+impl<const C: usize, const KW: usize, const R: bool, T: Slot> Kernel for WStage<'_, C, KW, R, T> {
+    type Output = Option<usize>;
+    #[inline(always)]
+    fn run<const F: bool>(self) -> Option<usize> {
+        let WStage(t2, bw, order, mv, n3, r, o) = self;
+        grid_w_ck::<F, C, KW, R, T>(t2, bw, order, mv, n3, r, o)
     }
 }
 
@@ -623,19 +691,19 @@ fn project<const C: usize, const R: bool>(acc: [f64; C]) -> [f64; C] {
 
 /// One point of the w stage: `sum_k Bw[g, k] row[first + k]`, projected.
 #[inline(always)]
-fn w_point<const C: usize, const KW: usize, const R: bool>(
+fn w_point<const F: bool, const C: usize, const KW: usize, const R: bool>(
     row: &[f64],
     bw: &BasisMatrix,
     g: usize,
     order: usize,
     width: usize,
 ) -> [f64; C] {
-    project::<C, R>(w_sum::<C, KW>(row, bw, g, order, width))
+    project::<C, R>(w_sum::<F, C, KW>(row, bw, g, order, width))
 }
 
 /// The homogeneous sums of one point of the w stage.
 #[inline(always)]
-fn w_sum<const C: usize, const KW: usize>(
+fn w_sum<const F: bool, const C: usize, const KW: usize>(
     row: &[f64],
     bw: &BasisMatrix,
     g: usize,
@@ -649,13 +717,13 @@ fn w_sum<const C: usize, const KW: usize>(
     if KW == 0 {
         for (x, &bk) in src.chunks_exact(C).zip(b) {
             for c in 0..C {
-                acc[c] = fma(bk, x[c], acc[c]);
+                acc[c] = fma::<F>(bk, x[c], acc[c]);
             }
         }
     } else {
         for k in 0..KW {
             for c in 0..C {
-                acc[c] = fma(b[k], src[k * C + c], acc[c]);
+                acc[c] = fma::<F>(b[k], src[k * C + c], acc[c]);
             }
         }
     }
@@ -669,7 +737,8 @@ fn w_sum<const C: usize, const KW: usize>(
 /// finite `v` and NaN otherwise, summed per lane over a row; only a row whose
 /// sum is not 0 is searched again (the output is write-only) for its first
 /// bad point.
-fn grid_w_ck<const C: usize, const KW: usize, const R: bool, T: Slot>(
+#[inline(always)]
+fn grid_w_ck<const F: bool, const C: usize, const KW: usize, const R: bool, T: Slot>(
     t2: &[f64],
     bw: &BasisMatrix,
     order: usize,
@@ -683,12 +752,12 @@ fn grid_w_ck<const C: usize, const KW: usize, const R: bool, T: Slot>(
     let width = if KW == 0 { r + 1 } else { KW };
     for bi in 0..mv {
         let row = &t2[bi * n3 * C..(bi + 1) * n3 * C];
-        let point = |g: usize| w_point::<C, KW, R>(row, bw, g, order, width);
+        let point = |g: usize| w_point::<F, C, KW, R>(row, bw, g, order, width);
         let out_row = &mut o[bi * mw * dim..(bi + 1) * mw * dim];
         let mut check = [0.0; C];
         let mut put = |v: [f64; C], dst: &mut [T]| {
             for c in 0..C {
-                check[c] = fma(v[c], 0.0, check[c]);
+                check[c] = fma::<F>(v[c], 0.0, check[c]);
             }
             for x in 0..dim {
                 dst[x].set(v[x]);
@@ -703,6 +772,172 @@ fn grid_w_ck<const C: usize, const KW: usize, const R: bool, T: Slot>(
         }
     }
     None
+}
+
+/// Appends `sum_j v_j x_j` to `dst` for the terms `(v_j, x_j)`, slices of
+/// one length: the first term starts the sum (no zero-filling), the others
+/// are added to it. No terms append nothing.
+#[inline(always)]
+pub(crate) fn extend_combination<'a, const F: bool>(
+    dst: &mut Vec<f64>,
+    mut terms: impl Iterator<Item = (f64, &'a [f64])>,
+) {
+    let start = dst.len();
+    let Some((v, x)) = terms.next() else {
+        return;
+    };
+    dst.extend(x.iter().map(|&y| v * y));
+    for (v, x) in terms {
+        for (d, &y) in dst[start..].iter_mut().zip(x) {
+            *d = fma::<F>(v, y, *d);
+        }
+    }
+}
+
+/// The first two stages of a grid for one u index: the net contracted along
+/// u, `t1 = sum_i bu[i] P[first_u + i]` (the net's u-slabs have `slab`
+/// values), then along v, for every v index `b`,
+/// `t2[b] = sum_j Bv[b, j] t1[sv_b - q + j]` (t1's v-runs have `run` values).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn grid_uv(
+    net: &[f64],
+    bu: &[f64],
+    first_u: usize,
+    slab: usize,
+    bv: &BasisMatrix,
+    order_v: usize,
+    run: usize,
+    t1: &mut Vec<f64>,
+    t2: &mut Vec<f64>,
+) {
+    simd::dispatch(UvStage {
+        net,
+        bu,
+        first_u,
+        slab,
+        bv,
+        order_v,
+        run,
+        t1,
+        t2,
+    });
+}
+
+/// The arguments of [`grid_uv`], as a [`Kernel`].
+struct UvStage<'a> {
+    net: &'a [f64],
+    bu: &'a [f64],
+    first_u: usize,
+    slab: usize,
+    bv: &'a BasisMatrix,
+    order_v: usize,
+    run: usize,
+    t1: &'a mut Vec<f64>,
+    t2: &'a mut Vec<f64>,
+}
+
+impl Kernel for UvStage<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const F: bool>(self) {
+        let UvStage {
+            net,
+            bu,
+            first_u,
+            slab,
+            bv,
+            order_v,
+            run,
+            t1,
+            t2,
+        } = self;
+        let q = bv.p1 - 1;
+        t1.clear();
+        extend_combination::<F>(
+            t1,
+            bu.iter()
+                .enumerate()
+                .map(|(i, &b)| (b, &net[(first_u + i) * slab..(first_u + i + 1) * slab])),
+        );
+        t2.clear();
+        for (bi, &sv) in bv.spans.iter().enumerate() {
+            let first = sv - q;
+            extend_combination::<F>(
+                t2,
+                bv.row(bi, order_v)
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &b)| (b, &t1[(first + j) * run..(first + j + 1) * run])),
+            );
+        }
+    }
+}
+
+/// The last (w) stage of a grid for one u index, homogeneous (for the
+/// quotient rule after it): for every (v, w) grid point,
+/// `hom[b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]`, stride `c`, `mv` v
+/// indices, `n3` control points along w.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn grid_w_hom(
+    c: usize,
+    t2: &[f64],
+    bw: &BasisMatrix,
+    order: usize,
+    mv: usize,
+    n3: usize,
+    hom: &mut [f64],
+) {
+    simd::dispatch(WHomStage {
+        c,
+        t2,
+        bw,
+        order,
+        mv,
+        n3,
+        hom,
+    });
+}
+
+/// The arguments of [`grid_w_hom`], as a [`Kernel`].
+struct WHomStage<'a> {
+    c: usize,
+    t2: &'a [f64],
+    bw: &'a BasisMatrix,
+    order: usize,
+    mv: usize,
+    n3: usize,
+    hom: &'a mut [f64],
+}
+
+impl Kernel for WHomStage<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const F: bool>(self) {
+        let WHomStage {
+            c,
+            t2,
+            bw,
+            order,
+            mv,
+            n3,
+            hom,
+        } = self;
+        let (mw, r) = (bw.spans.len(), bw.p1 - 1);
+        for bi in 0..mv {
+            for g in 0..mw {
+                let sw = bw.spans[g];
+                let base = (bi * mw + g) * c;
+                let dst = &mut hom[base..base + c];
+                dst.fill(0.0);
+                let src = &t2[(bi * n3 + sw - r) * c..(bi * n3 + sw + 1) * c];
+                for (k, &b) in bw.row(g, order).iter().enumerate() {
+                    for (x, &y) in dst.iter_mut().zip(&src[k * c..(k + 1) * c]) {
+                        *x = fma::<F>(b, y, *x);
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -782,6 +1017,162 @@ mod tests {
         }
     }
 
+    /// A spline of `ndir` directions in R^dim with uneven knots (one doubled
+    /// from degree 2),
+    /// a wavy net and, when rational, weights in [0.5, 2].
+    fn uneven(ndir: usize, dim: usize, degree: usize, rational: bool) -> TensorSpline {
+        let gaps: &[u8] = if degree < 2 {
+            &[1, 3, 1, 2, 1, 2]
+        } else {
+            &[1, 3, 0, 2, 1, 2]
+        };
+        let knots = gapped_knots(gaps, degree, 0.29, 0.41);
+        let n = knots.len() - degree - 1;
+        let count = n.pow(ndir as u32);
+        let pts: Vec<f64> = (0..count * dim).map(|i| (i as f64 * 0.37).sin()).collect();
+        let w: Vec<f64> = (0..count)
+            .map(|i| 1.25 + 0.75 * (i as f64 * 0.91).sin())
+            .collect();
+        let mut shape = vec![n; ndir];
+        shape.push(dim);
+        TensorSpline::new(crate::SplineInput {
+            ndir,
+            control_shape: &shape,
+            control_points: &pts,
+            weights: rational.then_some((&shape[..ndir], &w[..])),
+            degree: &vec![Some(degree as i64); ndir],
+            knots: &vec![Some(&knots[..]); ndir],
+            closed: &vec![false; ndir],
+        })
+        .expect("a valid fixture")
+    }
+
+    /// Runs `f` on every instruction set and on the fused reference, and
+    /// compares: the AVX2+FMA and AVX-512 copies give the reference's bits
+    /// (where the CPU lacks one, the copy below it runs: the same bits, or
+    /// the baseline's); the baseline copy is within 64 ulps of the largest
+    /// value. Returns whether the baseline and the fused results differ
+    /// anywhere (they should somewhere: then both kinds of copies really ran).
+    fn on_each_isa(what: &str, f: impl Fn(Isa) -> Vec<f64>) -> bool {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let (base, fused) = (f(Isa::Baseline), f(Isa::FusedInBaseline));
+        for isa in [Isa::Avx2Fma, Isa::Avx512] {
+            let want = if simd::fused_on(isa) { &fused } else { &base };
+            assert_eq!(bits(&f(isa)), bits(want), "{what}: {isa:?}");
+        }
+        let scale = fused.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        for (k, (a, b)) in base.iter().zip(&fused).enumerate() {
+            assert!(
+                (a - b).abs() <= 64.0 * f64::EPSILON * scale,
+                "{what}[{k}]: baseline {a} vs fused {b}"
+            );
+        }
+        bits(&base) != bits(&fused)
+    }
+
+    /// The two compiled copies of every fixed-degree kernel (scattered values
+    /// and Jacobians, the grid's u/v stage and both w stages) agree, for one
+    /// to three directions, strides 1 to 4, degrees 0 to 3, polynomial and
+    /// rational: the AVX2+FMA and AVX-512 copies bit for bit with the same
+    /// fused arithmetic run outside them, the baseline copy to rounding (a
+    /// fused multiply-add rounds once where a multiply and an add round twice).
+    #[test]
+    fn both_instruction_sets_agree() {
+        let mut differ = 0;
+        for ndir in 1..=3 {
+            for (dim, rational) in [(1, false), (2, true), (3, false), (3, true)] {
+                for degree in 0..MAXK {
+                    let s = uneven(ndir, dim, degree, rational);
+                    assert!(fits(&s));
+                    let (lo, hi) = s.dirs[0].domain();
+                    let rows: Vec<f64> = (0..300 * ndir)
+                        .map(|i| lo + (hi - lo) * (f64::from(i as u32) * 0.618_034).fract())
+                        .collect();
+                    let case =
+                        format!("ndir {ndir}, dim {dim}, degree {degree}, rational {rational}");
+                    differ += usize::from(on_each_isa(&format!("values, {case}"), |isa| {
+                        let mut o = vec![0.0; 300 * dim];
+                        assert_eq!(value_rows_on(isa, &s, &rows, &mut o), None);
+                        o
+                    }));
+                    differ += usize::from(on_each_isa(&format!("jacobians, {case}"), |isa| {
+                        let mut o = vec![0.0; 300 * dim * ndir];
+                        assert_eq!(jacobian_rows_on(isa, &s, &rows, &mut o), None);
+                        o
+                    }));
+                    if ndir < 3 {
+                        continue;
+                    }
+                    // a grid's rows, by hand as `TensorSpline::grid` does them
+                    let g: Vec<f64> = (0..23)
+                        .map(|i| lo + (hi - lo) * f64::from(i) / 22.0)
+                        .collect();
+                    let c = s.stride;
+                    let [n2, n3] = [s.dirs[1].n_net(), s.dirs[2].n_net()];
+                    let mats: Vec<BasisMatrix> = (0..3)
+                        .map(|d| BasisMatrix::new(&s.dirs[d], &g, 1))
+                        .collect();
+                    for (a, m) in [(0, [0, 0, 0]), (7, [0, 1, 0]), (22, [1, 0, 1])] {
+                        let uv = |isa| {
+                            let (mut t1, mut t2) = (Vec::new(), Vec::new());
+                            let first = mats[0].spans[a] - degree;
+                            let bu = mats[0].row(a, m[0]);
+                            simd::run_on(
+                                isa,
+                                UvStage {
+                                    net: &s.net,
+                                    bu,
+                                    first_u: first,
+                                    slab: n2 * n3 * c,
+                                    bv: &mats[1],
+                                    order_v: m[1],
+                                    run: n3 * c,
+                                    t1: &mut t1,
+                                    t2: &mut t2,
+                                },
+                            );
+                            t2
+                        };
+                        let what = format!("u/v stage at u[{a}], deriv {m:?}, {case}");
+                        differ += usize::from(on_each_isa(&what, uv));
+                        let t2 = uv(Isa::FusedInBaseline);
+                        // (a rational derivative is finished by the quotient rule instead)
+                        if !rational || m == [0, 0, 0] {
+                            let what = format!("w stage at u[{a}], deriv {m:?}, {case}");
+                            differ += usize::from(on_each_isa(&what, |isa| {
+                                let mut o = vec![0.0; 23 * 23 * dim];
+                                let r = grid_w_on(
+                                    isa, c, &t2, &mats[2], m[2], 23, n3, degree, rational, &mut o,
+                                );
+                                assert_eq!(r, None);
+                                o
+                            }));
+                        }
+                        let what = format!("homogeneous w stage at u[{a}], deriv {m:?}, {case}");
+                        differ += usize::from(on_each_isa(&what, |isa| {
+                            let mut hom = vec![0.0; 23 * 23 * c];
+                            simd::run_on(
+                                isa,
+                                WHomStage {
+                                    c,
+                                    t2: &t2,
+                                    bw: &mats[2],
+                                    order: m[2],
+                                    mv: 23,
+                                    n3,
+                                    hom: &mut hom,
+                                },
+                            );
+                            hom
+                        }));
+                    }
+                }
+            }
+        }
+        // fused and separate roundings differ somewhere in most cases
+        assert!(differ > 100, "only {differ} cases tell the copies apart");
+    }
+
     proptest! {
         // many generated knot vectors repeat a knot too often and are skipped
         #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
@@ -805,15 +1196,17 @@ mod tests {
                 let span = find_span(&knots, n, p, t);
                 ders_basis_funs(&knots, span, p, t, 0, &mut s, &mut want);
                 let k = d.span(t) - p;
-                let got = d.poly.eval(k, t);
                 prop_assert_eq!(k, span - p);
                 let exact = at_knots.contains(&t);
-                for i in 0..MAXK {
-                    let w = if i <= p { want[i] } else { 0.0 };
-                    if exact || i > p {
-                        prop_assert_eq!(got[i].to_bits(), w.to_bits(), "t = {} (a knot), i = {}", t, i);
-                    } else {
-                        prop_assert!((got[i] - w).abs() <= 8.0 * f64::EPSILON, "t = {}: {} vs {}", t, got[i], w);
+                // both copies of the kernels (with and without fused multiply-adds)
+                for got in [d.poly.eval::<false>(k, t), d.poly.eval::<true>(k, t)] {
+                    for i in 0..MAXK {
+                        let w = if i <= p { want[i] } else { 0.0 };
+                        if exact || i > p {
+                            prop_assert_eq!(got[i].to_bits(), w.to_bits(), "t = {} (a knot), i = {}", t, i);
+                        } else {
+                            prop_assert!((got[i] - w).abs() <= 8.0 * f64::EPSILON, "t = {}: {} vs {}", t, got[i], w);
+                        }
                     }
                 }
             }
