@@ -1,9 +1,14 @@
 """Meshes: the paper's ``MakeMesh`` and ``MakePolyhedrons``, and the meshes of splines.
 
 Points are shared between cells (not repeated eight times as in the paper's
-``MakePolyhedrons``), hexahedra follow VTK's vertex order, a closed direction
-merges its seam and collapsed faces (a solid cylinder's axis, a ball's poles)
-are welded, so the boundary of a closed solid is watertight.
+``MakePolyhedrons``) and hexahedra follow VTK's vertex order. Points are
+merged only where the solid is continuous: a closed direction's seam, a
+collapsed line (a solid cylinder's axis, a torus's centre circle, a ball's
+poles), and a seam where two boundary faces coincide with the solid on both
+sides (a clamped full turn). Faces that coincide with the solid on the same
+side (a solid folded onto itself) are kept, and the tolerance is relative to
+each direction's extent, so slender solids keep their points. The boundary of
+a closed solid is closed and oriented outward (``is_closed()``).
 
 >>> import numpy as np, bsolid
 >>> g = np.stack(np.meshgrid(*[np.linspace(0, 1, 3)] * 3, indexing="ij"), axis=-1)
@@ -30,10 +35,69 @@ __all__ = ["QuadMesh", "HexMesh", "make_mesh", "make_polyhedrons", "HEX_FACES"]
 HEX_FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
 
 
+def _edges(faces):
+    """The edges of polygons (K, n) in their order, collapsed ones (a == b) dropped: (E, 2)."""
+    faces = np.asarray(faces)
+    if faces.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    k = faces.shape[1]
+    e = np.concatenate([faces[:, [i, (i + 1) % k]] for i in range(k)])
+    return e[e[:, 0] != e[:, 1]]
+
+
+def _is_closed(faces) -> bool:
+    """Every edge of the polygons shared by exactly two of them (and at least one polygon)."""
+    e = _edges(faces)
+    if len(e) == 0:
+        return False
+    _, counts = np.unique(np.sort(e, axis=1), axis=0, return_counts=True)
+    return bool((counts == 2).all())
+
+
+def _is_oriented(faces) -> bool:
+    """Closed, and every edge traversed once in each direction (outward or inward throughout)."""
+    if not _is_closed(faces):
+        return False
+    e = _edges(faces)
+    directed = np.unique(e, axis=0)
+    return len(directed) == len(e)
+
+
+def _checked(points, cells, point_data, kind, widths, dim=None):
+    """The public constructor's rules: float points (N, dim), finite; integer
+    cells (M, k) with k in ``widths``, each indexing a point; point data with one
+    row per point. Returns copies (a mesh is immutable)."""
+    pts = np.array(as_float_array(points, "points"), dtype=np.float64)
+    if pts.ndim != 2 or (dim is not None and pts.shape[1] != dim) or pts.shape[1] < 1:
+        want = f"(N, {dim})" if dim is not None else "(N, dim)"
+        raise ValueError(f"points of a {kind} must have shape {want}, got shape {pts.shape}")
+    if not np.isfinite(pts).all():
+        i = int(np.argwhere(~np.isfinite(pts))[0][0])
+        raise ValueError(f"points must be finite, got {pts[i].tolist()} at [{i}]")
+    c = np.asarray(cells)
+    if c.dtype.kind not in "iu" and not (c.size == 0 and c.dtype.kind == "f"):
+        raise ValueError(f"cells must hold integers, got an array of dtype {c.dtype}")
+    if c.ndim != 2 or c.shape[1] not in widths:
+        want = " or ".join(f"(M, {w})" for w in widths)
+        raise ValueError(f"cells of a {kind} must have shape {want}, got shape {c.shape}")
+    c = np.array(c, dtype=np.int64)
+    bad = (c < 0) | (c >= len(pts))
+    if bad.any():
+        i, j = (int(x) for x in np.argwhere(bad)[0])
+        raise ValueError(f"cells must index the {len(pts)} points, got {int(c[i, j])} at [{i}, {j}]")
+    data = {}
+    for k, v in dict(point_data or {}).items():
+        a = np.array(v)
+        if a.ndim == 0 or len(a) != len(pts):
+            raise ValueError(f"point_data[{k!r}] must have one row per point ({len(pts)}), got shape {a.shape}")
+        data[k] = a
+    return pts, c, data
+
+
 class _Mesh:
     __slots__ = ("points", "cells", "point_data", "node_to_point", "_boundary")
 
-    def __init__(self, points, cells, point_data=None, node_to_point=None, boundary=None):
+    def _set(self, points, cells, point_data, node_to_point, boundary):
         self.points = points
         self.cells = cells
         self.point_data = dict(point_data or {})
@@ -43,61 +107,139 @@ class _Mesh:
             if a is not None:
                 a.setflags(write=False)
 
+    @classmethod
+    def _make(cls, points, cells, point_data=None, node_to_point=None, boundary=None):
+        """A mesh from arrays the core made (no checks, no copies)."""
+        self = object.__new__(cls)
+        self._set(points, cells, point_data, node_to_point, boundary)
+        return self
+
     def __len__(self):
         return len(self.cells)
 
 
 class QuadMesh(_Mesh):
-    """A quad mesh: ``points`` (N, dim), ``cells`` (M, 4) counter-clockwise in
-    (u, v); a collapsed quad repeats a point index. ``point_data`` holds the
-    parameters ``"uv"`` of a spline's mesh."""
+    """A surface mesh: ``points`` (N, dim) and ``cells`` (M, 4) quads,
+    counter-clockwise in (u, v), or (M, 3) triangles; a collapsed quad repeats
+    a point index. ``point_data`` holds the parameters ``"uv"`` of a spline's
+    mesh.
+
+    Parameters
+    ----------
+    points : array (N, dim)
+        Finite coordinates.
+    cells : integer array (M, 4) or (M, 3)
+        Point indices of each quad or triangle.
+    point_data : dict, optional
+        Arrays with one row per point.
+
+    Raises
+    ------
+    ValueError
+        Cells of another width, indices outside the points, non-finite points.
+
+    Examples
+    --------
+    >>> import numpy as np, bsolid
+    >>> tet = bsolid.QuadMesh(np.eye(4)[:, :3], [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    >>> tet, tet.is_closed()
+    (QuadMesh(4 points, 4 triangles), True)
+    """
 
     __slots__ = ()
 
+    def __init__(self, points, cells, point_data=None):
+        pts, c, data = _checked(points, cells, point_data, "QuadMesh", (3, 4))
+        self._set(pts, c, data, None, None)
+
     def __repr__(self):
-        return f"QuadMesh({len(self.points)} points, {len(self.cells)} quads)"
+        kind = "triangles" if self.cells.shape[1] == 3 else "quads"
+        return f"QuadMesh({len(self.points)} points, {len(self.cells)} {kind})"
 
     def triangles(self) -> np.ndarray:
-        """The quads split into triangles, collapsed ones dropped: (K, 3)."""
+        """The faces as triangles (quads split along their 0-2 diagonal), collapsed ones dropped: (K, 3)."""
         c = self.cells
-        tris = np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
+        tris = c if c.shape[1] == 3 else np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
         ok = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])
         return tris[ok]
 
     def boundary(self) -> np.ndarray:
-        """The boundary edges (K, 2): edges used by exactly one quad."""
-        c = self.cells
-        edges = np.concatenate([c[:, [0, 1]], c[:, [1, 2]], c[:, [2, 3]], c[:, [3, 0]]])
-        edges = edges[edges[:, 0] != edges[:, 1]]
+        """The boundary edges (K, 2): edges used by exactly one face."""
+        edges = _edges(self.cells)
+        if len(edges) == 0:
+            return edges
         key = np.sort(edges, axis=1)
         _, inv, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
         return edges[counts[inv.ravel()] == 1]
 
+    def is_closed(self) -> bool:
+        """Whether the surface is closed: every edge shared by exactly two faces
+        (collapsed faces not counted); False for an empty mesh."""
+        return _is_closed(self.triangles())
+
+    def is_oriented(self) -> bool:
+        """Whether the surface is closed and consistently oriented: every edge
+        traversed once in each direction."""
+        return _is_oriented(self.triangles())
+
     def to_meshio(self):
-        """A ``meshio.Mesh`` (quads, with point data); needs meshio."""
+        """A ``meshio.Mesh`` (quads or triangles, with point data); needs meshio."""
         import meshio
 
         pts = self.points if self.points.shape[1] == 3 else np.column_stack([self.points, np.zeros(len(self.points))])
-        return meshio.Mesh(pts, [("quad", np.asarray(self.cells))], point_data=self.point_data)
+        kind = "triangle" if self.cells.shape[1] == 3 else "quad"
+        return meshio.Mesh(pts, [(kind, np.asarray(self.cells))], point_data=self.point_data)
 
     def to_pyvista(self):
         """A ``pyvista.PolyData``; needs pyvista (extra ``bsolid[vtk]``)."""
         import pyvista as pv
 
         pts = self.points if self.points.shape[1] == 3 else np.column_stack([self.points, np.zeros(len(self.points))])
-        faces = np.column_stack([np.full(len(self.cells), 4), self.cells]).ravel()
+        faces = np.column_stack([np.full(len(self.cells), self.cells.shape[1]), self.cells]).ravel()
         mesh = pv.PolyData(pts, faces)
         for k, v in self.point_data.items():
             mesh.point_data[k] = v
         return mesh
 
 
+def _hex_boundary(cells):
+    """The faces of hexahedra (VTK order) used by exactly one cell, collapsed
+    vertices removed: (quads, triangles), outward for cells of positive volume."""
+    faces = cells[:, HEX_FACES].reshape(-1, 4)
+    quads, tris = [], []
+    keys = {}
+    for f in faces.tolist():
+        r = []
+        for v in f:
+            if not r or r[-1] != v:
+                r.append(v)
+        while len(r) > 1 and r[0] == r[-1]:
+            r.pop()
+        if len(r) < 3 or len(set(r)) != len(r):
+            continue
+        k = tuple(sorted(r))
+        keys[k] = None if k in keys else r
+    for r in keys.values():
+        if r is not None:
+            (quads if len(r) == 4 else tris).append(r)
+    return np.array(quads, dtype=np.int64).reshape(-1, 4), np.array(tris, dtype=np.int64).reshape(-1, 3)
+
+
 class HexMesh(_Mesh):
     """A hexahedral mesh: ``points`` (N, 3), ``cells`` (M, 8) in VTK vertex
     order; cells touching a collapsed face repeat point indices. ``point_data``
-    holds the parameters ``"uvw"`` and ``"det_J"`` of a spline's mesh."""
+    holds the parameters ``"uvw"`` and ``"det_J"`` of a spline's mesh.
+
+    A mesh made by ``mesh()`` or ``make_polyhedrons`` knows its boundary (the
+    parameter box's faces, with seams glued); one built from arrays takes the
+    cell faces used once.
+    """
 
     __slots__ = ()
+
+    def __init__(self, points, cells, point_data=None):
+        pts, c, data = _checked(points, cells, point_data, "HexMesh", (8,), dim=3)
+        self._set(pts, c, data, None, _hex_boundary(c))
 
     def __repr__(self):
         return f"HexMesh({len(self.points)} points, {len(self.cells)} hexahedra)"
@@ -123,20 +265,30 @@ class HexMesh(_Mesh):
         """The outer faces as ``(quads, triangles)``, both oriented outward."""
         return self._boundary
 
+    def is_closed(self) -> bool:
+        """Whether the boundary is a closed surface: every edge shared by exactly
+        two boundary faces (False for an empty boundary). The boundary of a
+        solid is closed; an exporter can warn when this says otherwise."""
+        return _is_closed(self.boundary(triangles=True))
+
+    def is_oriented(self) -> bool:
+        """Whether the boundary is closed and consistently oriented (every edge
+        traversed once in each direction)."""
+        return _is_oriented(self.boundary(triangles=True))
+
     def cell_volumes(self) -> np.ndarray:
-        """The volume of each hexahedron of straight edges: six tetrahedra per cell
+        """The volume of each hexahedron of straight edges: five tetrahedra per cell
         (degenerate cells count what they still enclose)."""
         p = self.points[self.cells]  # (M, 8, 3)
-        tets = [(0, 1, 3, 4), (1, 2, 3, 6), (1, 3, 4, 6), (3, 4, 6, 7), (1, 4, 5, 6), (0, 0, 0, 0)][:5]
+        tets = [(0, 1, 3, 4), (1, 2, 3, 6), (1, 3, 4, 6), (3, 4, 6, 7), (1, 4, 5, 6)]
         vol = np.zeros(len(self.cells))
         for a, b, c, d in tets:
             vol += np.einsum("ij,ij->i", p[:, b] - p[:, a], np.cross(p[:, c] - p[:, a], p[:, d] - p[:, a])) / 6
         return vol
 
     def boundary_mesh(self) -> QuadMesh:
-        """The boundary as a surface mesh of triangles (as quads with a repeated last vertex)."""
-        t = self.boundary(triangles=True)
-        return QuadMesh(self.points, np.column_stack([t, t[:, 2]]), self.point_data)
+        """The boundary as a surface mesh of triangles (cells (K, 3)), with the point data."""
+        return QuadMesh._make(self.points, np.ascontiguousarray(self.boundary(triangles=True)), self.point_data)
 
     def to_meshio(self):
         """A ``meshio.Mesh`` of hexahedra with the point data; needs meshio."""
@@ -158,8 +310,8 @@ class HexMesh(_Mesh):
 def _from_dict(d, point_data):
     cells = d["cells"]
     if cells.shape[1] == 8:
-        return HexMesh(d["points"], cells, point_data, d["node_to_point"], (d["boundary_quads"], d["boundary_tris"]))
-    return QuadMesh(d["points"], cells, point_data, d["node_to_point"])
+        return HexMesh._make(d["points"], cells, point_data, d["node_to_point"], (d["boundary_quads"], d["boundary_tris"]))
+    return QuadMesh._make(d["points"], cells, point_data, d["node_to_point"])
 
 
 def _grid_mesh(grid, axes, closed, tol, name):
@@ -172,22 +324,33 @@ def _grid_mesh(grid, axes, closed, tol, name):
     if not np.isfinite(g).all():
         raise ValueError(f"grid for {name} must be finite")
     cl = per_direction(closed, axes, "closed", scalar=as_bool)
-    if tol is None:
-        tol = 1e-10 * max(1.0, float(np.abs(g).max()))
-    return _from_dict(_core.mesh_from_grid(g, cl, float(tol)), {})
+    if tol is not None:
+        t = as_float_array(tol, "tol")
+        if t.ndim != 0:
+            raise ValueError(f"tol must be one number, got shape {t.shape}")
+        tol = float(t)
+    return _from_dict(_core.mesh_from_grid(g, cl, tol), {})
 
 
 def make_mesh(grid, closed=False, tol=None) -> QuadMesh:
     """The paper's ``MakeMesh``: a grid of points (m, n, dim) as a quad mesh.
 
-    ``closed`` (per axis or for both) merges the last row with the first;
-    boundary points closer than ``tol`` are welded."""
+    ``closed`` (per axis or for both) merges the last row with the first.
+    Boundary points are welded where a boundary edge collapses or two boundary
+    edges coincide with the surface continuing across them, within ``tol`` per
+    coordinate (default: relative to each direction's extent; see
+    docs/limits.md, "Meshing")."""
     return _grid_mesh(grid, 2, closed, tol, "make_mesh")
 
 
 def make_polyhedrons(grid, closed=False, tol=None) -> HexMesh:
     """The paper's ``MakePolyhedrons``: a grid (l, m, n, 3) as a hexahedral mesh
     with shared points, VTK vertex order, each cell's six faces (``faces()``)
-    and the outer boundary (``boundary()``)."""
-    m = _grid_mesh(grid, 3, closed, tol, "make_polyhedrons")
-    return m
+    and the outer boundary (``boundary()``).
+
+    ``closed`` merges the last layer of an axis with the first. Boundary points
+    are welded where a boundary line collapses or two boundary faces coincide
+    with the solid on both sides of them (never where they coincide with the
+    solid on the same side), within ``tol`` per coordinate (default: relative
+    to each direction's extent; see docs/limits.md, "Meshing")."""
+    return _grid_mesh(grid, 3, closed, tol, "make_polyhedrons")

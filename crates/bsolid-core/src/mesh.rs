@@ -1,9 +1,22 @@
 //! Meshes from tensor grids of points: the paper's `MakeMesh` (quads) and
-//! `MakePolyhedrons` (hexahedra), with points shared between cells, seams of
-//! closed directions merged, collapsed faces welded, and the outer boundary
-//! extracted, oriented outward and free of degenerate faces.
+//! `MakePolyhedrons` (hexahedra), with points shared between cells, and the
+//! outer boundary extracted, oriented outward and free of degenerate faces.
+//!
+//! Welding merges points only where the solid is continuous (see
+//! [`grid_mesh`]): the seam of a closed direction (by index), lines of the
+//! parameter box's faces that collapse to a point (an axis, a pole, a centre
+//! circle), and seams where two boundary faces coincide with the solid on
+//! both sides. Faces that coincide with the solid on the same side (a folded
+//! solid) are never glued, and every tolerance is relative to a direction's
+//! extent (plus the rounding of each coordinate), never one absolute number,
+//! so slender solids keep their points.
 
 use std::collections::HashMap;
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::tensor::{Direction, TensorSpline};
 
 /// VTK's vertex order of a hexahedron, as offsets `(di, dj, dk)` on the grid.
 pub const HEX_CORNERS: [[usize; 3]; 8] = [
@@ -76,158 +89,596 @@ fn node_ids(shape: &[usize], closed: &[bool]) -> (Vec<usize>, Vec<usize>) {
     (ids, first)
 }
 
-/// Welds points closer than `tol` (spatial hashing), among `candidates`.
-/// Returns the representative of every point.
-fn weld(points: &[f64], dim: usize, candidates: &[usize], tol: f64) -> Vec<usize> {
-    let n = points.len() / dim;
-    let mut rep: Vec<usize> = (0..n).collect();
-    if !(tol > 0.0) {
-        return rep;
+/// The weld tolerance along a direction, relative to that direction's extent
+/// (the longest polyline of grid points along it).
+pub const WELD_RELATIVE: f64 = 1e-10;
+
+/// The rounding allowance of the weld tolerance, in units of roundoff of each
+/// coordinate's largest magnitude: points evaluated from one control point
+/// (a pole, an axis) differ by a few ulps of where they sit, not of their size.
+pub const WELD_ROUNDING_ULPS: f64 = 64.0;
+
+/// Per-coordinate thresholds: two points coincide when every coordinate
+/// differs by at most its threshold.
+#[derive(Debug, Clone)]
+struct Tolerances {
+    /// `[direction][coordinate]`: lines along a direction collapse within these.
+    line: Vec<Vec<f64>>,
+    /// `[coordinate]`: faces of a seam coincide within these.
+    seam: Vec<f64>,
+    /// `[coordinate]`: the largest magnitude in the grid.
+    mag: Vec<f64>,
+}
+
+impl Tolerances {
+    /// The rule of the module docs: `WELD_RELATIVE` times a direction's extent
+    /// plus `WELD_ROUNDING_ULPS` ulps of each coordinate's largest magnitude;
+    /// or `tol` for everything when given.
+    fn new(grid: &[f64], shape: &[usize], dim: usize, tol: Option<f64>) -> Self {
+        let nd = shape.len();
+        let mut mag = vec![0.0f64; dim];
+        for p in grid.chunks_exact(dim) {
+            for (m, x) in mag.iter_mut().zip(p) {
+                *m = m.max(x.abs());
+            }
+        }
+        if let Some(t) = tol {
+            return Self {
+                line: vec![vec![t; dim]; nd],
+                seam: vec![t; dim],
+                mag,
+            };
+        }
+        let strides = strides(shape);
+        let total = grid.len() / dim;
+        // the lines along d come in slabs of `s` side by side (a slab's points
+        // are contiguous); each task takes up to LINES of them, in parallel
+        const LINES: usize = 2048;
+        let extent: Vec<f64> = (0..nd)
+            .map(|d| {
+                let s = strides[d];
+                let slab = shape[d] * s;
+                let tasks: Vec<(usize, usize)> = (0..total)
+                    .step_by(slab)
+                    .flat_map(|start| (0..s).step_by(LINES).map(move |i| (start, i)))
+                    .collect();
+                tasks
+                    .par_iter()
+                    .map(|&(start, i)| {
+                        let width = LINES.min(s - i);
+                        let mut len = [0.0f64; LINES];
+                        for q in 0..shape[d] - 1 {
+                            let here = &grid[(start + q * s + i) * dim..][..width * dim];
+                            let next = &grid[(start + (q + 1) * s + i) * dim..][..width * dim];
+                            for ((l, a), b) in len
+                                .iter_mut()
+                                .zip(here.chunks_exact(dim))
+                                .zip(next.chunks_exact(dim))
+                            {
+                                *l += distance(a, b);
+                            }
+                        }
+                        len[..width].iter().copied().fold(0.0f64, f64::max)
+                    })
+                    .reduce(|| 0.0, f64::max)
+            })
+            .collect();
+        let rounding: Vec<f64> = mag
+            .iter()
+            .map(|m| WELD_ROUNDING_ULPS * f64::EPSILON * m)
+            .collect();
+        let shortest = extent.iter().copied().fold(f64::INFINITY, f64::min);
+        Self {
+            line: extent
+                .iter()
+                .map(|e| rounding.iter().map(|r| WELD_RELATIVE * e + r).collect())
+                .collect(),
+            seam: rounding
+                .iter()
+                .map(|r| WELD_RELATIVE * shortest + r)
+                .collect(),
+            mag,
+        }
     }
-    let key = |i: usize| -> Vec<i64> {
-        (0..dim)
-            .map(|c| (points[i * dim + c] / tol).floor() as i64)
-            .collect()
+}
+
+/// The Euclidean distance; if that overflows, computed again on halved and
+/// scaled coordinates (no difference of finite numbers overflows then).
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    let d2: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    if d2.is_finite() {
+        return d2.sqrt();
+    }
+    let diff = |(x, y): (&f64, &f64)| (0.5 * x - 0.5 * y).abs();
+    let m = a.iter().zip(b).map(diff).fold(0.0f64, f64::max);
+    if m == 0.0 {
+        return 0.0;
+    }
+    2.0 * m
+        * a.iter()
+            .zip(b)
+            .map(|p| (diff(p) / m).powi(2))
+            .sum::<f64>()
+            .sqrt()
+}
+
+fn within(a: &[f64], b: &[f64], thr: &[f64]) -> bool {
+    a.iter()
+        .zip(b)
+        .zip(thr)
+        .all(|((x, y), t)| (x - y).abs() <= *t)
+}
+
+/// C-order strides of a grid.
+fn strides(shape: &[usize]) -> Vec<usize> {
+    let mut s = vec![1usize; shape.len()];
+    for d in (0..shape.len().saturating_sub(1)).rev() {
+        s[d] = s[d + 1] * shape[d + 1];
+    }
+    s
+}
+
+/// Union-find whose root is the smallest index of its set (so a welded point
+/// keeps the position of the first of its nodes in C order).
+struct Sets(Vec<usize>);
+
+impl Sets {
+    fn find(&mut self, mut i: usize) -> usize {
+        while self.0[i] != i {
+            self.0[i] = self.0[self.0[i]];
+            i = self.0[i];
+        }
+        i
+    }
+    fn union(&mut self, a: usize, b: usize) {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            self.0[hi] = lo;
+        }
+    }
+}
+
+/// A facet of the parameter box's boundary: a cell's face (solids) or edge
+/// (surfaces) lying on one side of the box, its vertices in the order that is
+/// outward for a cell of positive orientation.
+#[derive(Debug, Clone, Copy)]
+struct Facet {
+    v: [usize; 4],
+    n: usize,
+    /// The corners of its cell (a quad's four twice).
+    cell: [usize; 8],
+}
+
+/// The distinct vertices of a facet in cyclic order, or `None` when it has
+/// collapsed (fewer than `min` distinct vertices, or folded: a vertex twice
+/// but not in a row).
+fn ring(v: &[usize], min: usize) -> Option<Vec<usize>> {
+    let mut r: Vec<usize> = Vec::with_capacity(4);
+    for &x in v {
+        if r.last() != Some(&x) {
+            r.push(x);
+        }
+    }
+    while r.len() > 1 && r[0] == r[r.len() - 1] {
+        r.pop();
+    }
+    let mut u = r.clone();
+    u.sort_unstable();
+    u.dedup();
+    (u.len() == r.len() && r.len() >= min).then_some(r)
+}
+
+/// Classes of points that coincide within `thr` (per coordinate), among `which`
+/// (increasing): spatial hashing on the first three coordinates with cells at
+/// least `thr` wide, so a match lies in one of the 3^3 neighbouring cells.
+fn coincidence_classes(
+    pts: &[f64],
+    dim: usize,
+    which: &[usize],
+    thr: &[f64],
+    mag: &[f64],
+) -> HashMap<usize, usize> {
+    let hd = dim.min(3);
+    let cell: Vec<f64> = (0..hd).map(|c| thr[c].max(f64::EPSILON * mag[c])).collect();
+    let key = |i: usize| -> [i64; 3] {
+        let mut k = [0i64; 3];
+        for c in 0..hd {
+            if cell[c] > 0.0 {
+                k[c] = (pts[i * dim + c] / cell[c]).floor() as i64;
+            }
+        }
+        k
     };
-    let mut buckets: HashMap<Vec<i64>, Vec<usize>> = HashMap::new();
-    for &i in candidates {
+    let mut buckets: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let mut class = HashMap::with_capacity(which.len());
+    for &i in which {
         let k = key(i);
-        // search the 3^dim neighbouring buckets
         let mut found = None;
-        let mut offs = vec![-1i64; dim];
-        'search: loop {
-            let nk: Vec<i64> = k.iter().zip(&offs).map(|(a, b)| a + b).collect();
+        'search: for o in 0..3usize.pow(hd as u32) {
+            let mut nk = k;
+            let mut rest = o;
+            for x in nk.iter_mut().take(hd) {
+                *x = x.saturating_add((rest % 3) as i64 - 1);
+                rest /= 3;
+            }
             if let Some(list) = buckets.get(&nk) {
                 for &j in list {
-                    let d2: f64 = (0..dim)
-                        .map(|c| (points[i * dim + c] - points[j * dim + c]).powi(2))
-                        .sum();
-                    if d2 <= tol * tol {
-                        found = Some(j);
+                    if within(&pts[i * dim..][..dim], &pts[j * dim..][..dim], thr) {
+                        found = Some(class[&j]);
                         break 'search;
                     }
                 }
             }
-            let mut c = 0;
-            loop {
-                if c == dim {
-                    break 'search;
-                }
-                offs[c] += 1;
-                if offs[c] <= 1 {
-                    break;
-                }
-                offs[c] = -1;
-                c += 1;
-            }
         }
-        match found {
-            Some(j) => rep[i] = rep[j],
-            None => buckets.entry(k).or_default().push(i),
+        let id = found.unwrap_or(i);
+        class.insert(i, id);
+        if found.is_none() {
+            buckets.entry(k).or_default().push(i);
         }
     }
-    rep
+    class
 }
 
 /// Builds the mesh of a grid of `shape` (2 or 3 axes) of points with `dim`
-/// coordinates each (C order), merging the seams of `closed` axes and welding
-/// boundary points closer than `tol`.
-pub fn grid_mesh(grid: &[f64], shape: &[usize], dim: usize, closed: &[bool], tol: f64) -> GridMesh {
+/// coordinates each (C order).
+///
+/// Points are merged only where the mesh must be continuous:
+/// - the last node of a `closed` axis is its first (by index, no tolerance);
+/// - a collapsed line: a grid line lying in a boundary face of the parameter
+///   box whose points all coincide (a cylinder's axis, a torus's centre circle,
+///   a ball's poles and centre, an apex) becomes one point;
+/// - a seam: two boundary facets (cell faces of a solid, cell edges of a
+///   surface) that coincide and whose cells lie on opposite sides of them (the
+///   solid continues across, as at the seam of a clamped full turn) are glued:
+///   their points are merged and both stop being boundary. Facets that
+///   coincide with their cells on the same side (a solid folded onto itself,
+///   like the paper's first example) stay apart and stay boundary.
+///
+/// Points coincide when each coordinate differs by at most a threshold: with
+/// `tol` given, `tol`; otherwise [`WELD_RELATIVE`] times the extent of the
+/// line's direction (for seams, of the shortest direction) plus
+/// [`WELD_ROUNDING_ULPS`] ulps of the coordinate's largest magnitude in the
+/// grid. So a slender solid keeps its points however thin it is.
+///
+/// # Errors
+/// A shape of other than 2 or 3 axes or with an axis below 2, a grid whose
+/// length is not the shape's, non-finite points, or a `tol` that is negative
+/// or not finite.
+pub fn grid_mesh(
+    grid: &[f64],
+    shape: &[usize],
+    dim: usize,
+    closed: &[bool],
+    tol: Option<f64>,
+) -> Result<GridMesh> {
     let nd = shape.len();
+    if !(2..=3).contains(&nd) || shape.iter().any(|&m| m < 2) || closed.len() != nd || dim == 0 {
+        return Err(Error::Invalid {
+            param: "grid".into(),
+            message: format!(
+                "must have 2 or 3 axes of at least 2 points and one closed flag per axis, got shape {} with {} flags",
+                crate::error::fmt_shape(shape),
+                closed.len()
+            ),
+        });
+    }
+    if shape.iter().try_fold(dim, |a, &m| a.checked_mul(m)) != Some(grid.len()) {
+        return Err(Error::Invalid {
+            param: "grid".into(),
+            message: format!(
+                "must hold {} points of {dim} coordinates, got {} numbers",
+                crate::error::fmt_shape(shape),
+                grid.len()
+            ),
+        });
+    }
+    if let Some(i) = grid.iter().position(|x| !x.is_finite()) {
+        return Err(Error::NonFinite {
+            param: "grid".into(),
+            at: format!("[{}]", i / dim),
+            value: grid[i],
+        });
+    }
+    if let Some(t) = tol {
+        if !(t >= 0.0 && t.is_finite()) {
+            return Err(Error::Invalid {
+                param: "tol".into(),
+                message: format!(
+                    "must be finite and at least 0, got {}",
+                    crate::error::Num(t)
+                ),
+            });
+        }
+    }
+    let tols = Tolerances::new(grid, shape, dim, tol);
+    let st = strides(shape);
     let (ids, first) = node_ids(shape, closed);
     let n_uniq = first.len();
     let mut pts = Vec::with_capacity(n_uniq * dim);
     for &f in &first {
         pts.extend_from_slice(&grid[f * dim..(f + 1) * dim]);
     }
-    // boundary nodes of the parameter box (closed axes have no boundary)
-    let mut on_boundary = vec![false; n_uniq];
-    let total: usize = shape.iter().product();
-    let mut idx = vec![0usize; nd];
-    for flat in 0..total {
-        let mut rest = flat;
-        for d in (0..nd).rev() {
-            idx[d] = rest % shape[d];
-            rest /= shape[d];
-        }
-        if (0..nd).any(|d| !closed[d] && (idx[d] == 0 || idx[d] + 1 == shape[d])) {
-            on_boundary[ids[flat]] = true;
-        }
-    }
-    let candidates: Vec<usize> = (0..n_uniq).filter(|&i| on_boundary[i]).collect();
-    let rep = weld(&pts, dim, &candidates, tol);
-    // compact
-    let mut new_index = vec![usize::MAX; n_uniq];
-    let mut points = Vec::new();
-    let mut count = 0;
-    for i in 0..n_uniq {
-        if rep[i] == i {
-            new_index[i] = count;
-            points.extend_from_slice(&pts[i * dim..(i + 1) * dim]);
-            count += 1;
-        }
-    }
-    let node_to_point: Vec<usize> = ids.iter().map(|&id| new_index[rep[id]]).collect();
-    let node = |i: usize, j: usize, k: usize| -> usize {
-        if nd == 2 {
-            node_to_point[i * shape[1] + j]
-        } else {
-            node_to_point[(i * shape[1] + j) * shape[2] + k]
-        }
-    };
-    let mut cells = Vec::new();
-    let mut mesh = GridMesh::default();
-    if nd == 2 {
-        for i in 0..shape[0].saturating_sub(1) {
-            for j in 0..shape[1].saturating_sub(1) {
-                cells.extend([
-                    node(i, j, 0),
-                    node(i + 1, j, 0),
-                    node(i + 1, j + 1, 0),
-                    node(i, j + 1, 0),
-                ]);
-            }
-        }
-    } else {
-        let mut candidates = Vec::new();
-        let last = [
-            shape[0].saturating_sub(2),
-            shape[1].saturating_sub(2),
-            shape[2].saturating_sub(2),
-        ];
-        for i in 0..shape[0].saturating_sub(1) {
-            for j in 0..shape[1].saturating_sub(1) {
-                for k in 0..shape[2].saturating_sub(1) {
-                    let start = cells.len();
-                    for c in HEX_CORNERS {
-                        cells.push(node(i + c[0], j + c[1], k + c[2]));
-                    }
-                    // only faces on the parameter box can be outer faces
-                    let at = [i, j, k];
-                    for (f, &(axis, side)) in HEX_FACES.iter().zip(&HEX_FACE_SIDES) {
-                        if !closed[axis] && at[axis] == if side == 0 { 0 } else { last[axis] } {
-                            candidates.push(f.map(|v| cells[start + v]));
+    let mut sets = Sets((0..n_uniq).collect());
+
+    // collapsed lines: in each boundary face, each line along a tangential axis
+    for a in (0..nd).filter(|&a| !closed[a]) {
+        for side in [0, shape[a] - 1] {
+            for d in (0..nd).filter(|&d| d != a) {
+                let t = (0..nd).find(|&t| t != a && t != d);
+                for ti in 0..t.map_or(1, |t| shape[t]) {
+                    let f0 = side * st[a] + t.map_or(0, |t| ti * st[t]);
+                    let p0 = &grid[f0 * dim..][..dim];
+                    let collapsed = (1..shape[d])
+                        .all(|q| within(&grid[(f0 + q * st[d]) * dim..][..dim], p0, &tols.line[d]));
+                    if collapsed {
+                        for q in 1..shape[d] {
+                            sets.union(ids[f0], ids[f0 + q * st[d]]);
                         }
                     }
                 }
             }
         }
-        if dim == 3 && signed_cells_volume(&cells, &points) < 0.0 {
-            // a left-handed parametrisation: mirror every cell (swap its w-layers)
-            // so that cells have positive volume in VTK's order
-            for c in cells.chunks_exact_mut(8) {
-                let (lo, hi) = c.split_at_mut(4);
-                lo.swap_with_slice(hi);
+    }
+
+    // the facets on the parameter box, with their cells' corners (unique node ids)
+    let mut facets: Vec<Facet> = Vec::new();
+    let node = |i: &[usize]| -> usize { ids[i.iter().zip(&st).map(|(a, b)| a * b).sum::<usize>()] };
+    if nd == 2 {
+        for i in 0..shape[0] - 1 {
+            for j in 0..shape[1] - 1 {
+                // edge k joins corners k and k + 1: on v = low, u = high, v = high, u = low
+                let on = [
+                    !closed[1] && j == 0,
+                    !closed[0] && i + 2 == shape[0],
+                    !closed[1] && j + 2 == shape[1],
+                    !closed[0] && i == 0,
+                ];
+                if !on.contains(&true) {
+                    continue;
+                }
+                let c = [
+                    node(&[i, j]),
+                    node(&[i + 1, j]),
+                    node(&[i + 1, j + 1]),
+                    node(&[i, j + 1]),
+                ];
+                for k in (0..4).filter(|&k| on[k]) {
+                    facets.push(Facet {
+                        v: [c[k], c[(k + 1) % 4], 0, 0],
+                        n: 2,
+                        cell: [c[0], c[1], c[2], c[3], c[0], c[1], c[2], c[3]],
+                    });
+                }
             }
         }
-        let (q, t) = hex_boundary(&candidates, &points, dim);
-        mesh.boundary_quads = q;
-        mesh.boundary_tris = t;
+    } else {
+        for i in 0..shape[0] - 1 {
+            for j in 0..shape[1] - 1 {
+                for k in 0..shape[2] - 1 {
+                    let at = [i, j, k];
+                    let on = |axis: usize, side: usize| {
+                        !closed[axis] && at[axis] == if side == 0 { 0 } else { shape[axis] - 2 }
+                    };
+                    if !HEX_FACE_SIDES.iter().any(|&(axis, side)| on(axis, side)) {
+                        continue;
+                    }
+                    let c = HEX_CORNERS.map(|o| node(&[i + o[0], j + o[1], k + o[2]]));
+                    for (f, &(axis, side)) in HEX_FACES.iter().zip(&HEX_FACE_SIDES) {
+                        if on(axis, side) {
+                            facets.push(Facet {
+                                v: f.map(|x| c[x]),
+                                n: 4,
+                                cell: c,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    // seams: coinciding facets whose cells lie on opposite sides are glued
+    let min_ring = if nd == 3 { 3 } else { 2 };
+    let rings: Vec<Option<Vec<usize>>> = facets
+        .iter()
+        .map(|f| {
+            let v: Vec<usize> = f.v[..f.n].iter().map(|&x| sets.find(x)).collect();
+            ring(&v, min_ring)
+        })
+        .collect();
+    let mut used: Vec<usize> = rings.iter().flatten().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    let class = coincidence_classes(&pts, dim, &used, &tols.seam, &tols.mag);
+    let mut groups: HashMap<Vec<usize>, Vec<usize>> = HashMap::new();
+    let mut order: Vec<Vec<usize>> = Vec::new();
+    for (fi, r) in rings.iter().enumerate() {
+        let Some(r) = r else { continue };
+        let mut key: Vec<usize> = r.iter().map(|v| class[v]).collect();
+        key.sort_unstable();
+        if key.windows(2).any(|w| w[0] == w[1]) {
+            continue; // two of its corners coincide: it cannot be matched vertex by vertex
+        }
+        let g = groups.entry(key.clone()).or_default();
+        if g.is_empty() {
+            order.push(key);
+        }
+        g.push(fi);
+    }
+    let mut glued = vec![false; facets.len()];
+    for key in &order {
+        let g = &groups[key];
+        for x in 0..g.len() {
+            for y in x + 1..g.len() {
+                let (a, b) = (g[x], g[y]);
+                if glued[a] || glued[b] {
+                    continue;
+                }
+                let (Some(ra), Some(rb)) = (&rings[a], &rings[b]) else {
+                    continue;
+                };
+                if !opposite_sides(&pts, dim, nd, [ra, rb], [&facets[a].cell, &facets[b].cell]) {
+                    continue;
+                }
+                glued[a] = true;
+                glued[b] = true;
+                for &va in ra {
+                    if let Some(&vb) = rb.iter().find(|&&vb| class[&vb] == class[&va]) {
+                        sets.union(va, vb);
+                    }
+                }
+            }
+        }
+    }
+
+    // compact: one point per set, at its first node's position
+    let mut new_index = vec![usize::MAX; n_uniq];
+    let mut points = Vec::new();
+    let mut count = 0;
+    for i in 0..n_uniq {
+        if sets.find(i) == i {
+            new_index[i] = count;
+            points.extend_from_slice(&pts[i * dim..(i + 1) * dim]);
+            count += 1;
+        }
+    }
+    let mut map = |i: usize| new_index[sets.find(i)];
+    let node_to_point: Vec<usize> = ids.iter().map(|&id| map(id)).collect();
+    let mut cells = Vec::with_capacity(
+        shape.iter().map(|m| m - 1).product::<usize>() * if nd == 3 { 8 } else { 4 },
+    );
+    let at = |i: &[usize]| node_to_point[i.iter().zip(&st).map(|(a, b)| a * b).sum::<usize>()];
+    if nd == 2 {
+        for i in 0..shape[0] - 1 {
+            for j in 0..shape[1] - 1 {
+                cells.extend([
+                    at(&[i, j]),
+                    at(&[i + 1, j]),
+                    at(&[i + 1, j + 1]),
+                    at(&[i, j + 1]),
+                ]);
+            }
+        }
+    } else {
+        for i in 0..shape[0] - 1 {
+            for j in 0..shape[1] - 1 {
+                for k in 0..shape[2] - 1 {
+                    for o in HEX_CORNERS {
+                        cells.push(at(&[i + o[0], j + o[1], k + o[2]]));
+                    }
+                }
+            }
+        }
+    }
+    let mut mesh = GridMesh::default();
+    if nd == 3 {
+        let mut quads = Vec::new();
+        let mut tris = Vec::new();
+        for (f, _) in facets.iter().zip(&glued).filter(|(_, g)| !**g) {
+            let v: Vec<usize> = f.v.iter().map(|&x| map(x)).collect();
+            match ring(&v, 3) {
+                Some(r) if r.len() == 4 => quads.extend(r),
+                Some(r) => tris.extend(r),
+                None => {}
+            }
+        }
+        if dim == 3 {
+            if signed_cells_volume(&cells, &points) < 0.0 {
+                // a left-handed parametrisation: mirror every cell (swap its w-layers)
+                // so that cells have positive volume in VTK's order
+                for c in cells.chunks_exact_mut(8) {
+                    let (lo, hi) = c.split_at_mut(4);
+                    lo.swap_with_slice(hi);
+                }
+            }
+            orient_outward(&mut quads, &mut tris, &points);
+        }
+        mesh.boundary_quads = quads;
+        mesh.boundary_tris = tris;
     }
     mesh.points = points;
     mesh.node_to_point = node_to_point;
     mesh.cells = cells;
-    mesh
+    Ok(mesh)
+}
+
+/// Whether the cells of two coinciding facets lie on opposite sides of them
+/// (the solid or surface continues across), each clearly off the facet.
+///
+/// Solids in space and surfaces in the plane: the signs of the cells' offsets
+/// (cell centroid minus facet centroid) along the facet's normal. Otherwise
+/// (a surface in space, where an edge has no sides): the offsets, taken
+/// across the edge, point away from each other (make an angle above 90
+/// degrees); a surface folded back onto itself has them parallel.
+fn opposite_sides(
+    pts: &[f64],
+    dim: usize,
+    nd: usize,
+    rings: [&[usize]; 2],
+    cells: [&[usize]; 2],
+) -> bool {
+    let ([ra, rb], [ca, cb]) = (rings, cells);
+    let p = |i: usize| &pts[i * dim..(i + 1) * dim];
+    let mean = |ix: &[usize]| -> Vec<f64> {
+        let mut m = vec![0.0; dim];
+        for &i in ix {
+            for (a, x) in m.iter_mut().zip(p(i)) {
+                *a += x;
+            }
+        }
+        m.iter().map(|a| a / ix.len() as f64).collect()
+    };
+    let (fa, fb) = (mean(ra), mean(rb));
+    let off = |c: &[usize], f: &[f64]| -> Vec<f64> {
+        mean(c).iter().zip(f).map(|(a, b)| a - b).collect()
+    };
+    let (mut oa, mut ob) = (off(ca, &fa), off(cb, &fb));
+    let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+    let clear = |s: f64, n: &[f64], o: &[f64]| s.abs() > 1e-9 * dot(n, n).sqrt() * dot(o, o).sqrt();
+    let normal: Option<Vec<f64>> = if nd == 3 && dim == 3 {
+        // Newell's normal of facet a, about its centroid
+        let mut n = vec![0.0; 3];
+        for k in 0..ra.len() {
+            let (a, b) = (p(ra[k]), p(ra[(k + 1) % ra.len()]));
+            let (a, b) = (
+                [a[0] - fa[0], a[1] - fa[1], a[2] - fa[2]],
+                [b[0] - fa[0], b[1] - fa[1], b[2] - fa[2]],
+            );
+            n[0] += a[1] * b[2] - a[2] * b[1];
+            n[1] += a[2] * b[0] - a[0] * b[2];
+            n[2] += a[0] * b[1] - a[1] * b[0];
+        }
+        Some(n)
+    } else if nd == 2 && dim == 2 {
+        let (a, b) = (p(ra[0]), p(ra[1]));
+        Some(vec![b[1] - a[1], a[0] - b[0]])
+    } else {
+        None
+    };
+    match normal {
+        Some(n) => {
+            let (sa, sb) = (dot(&n, &oa), dot(&n, &ob));
+            sa * sb < 0.0 && clear(sa, &n, &oa) && clear(sb, &n, &ob)
+        }
+        None => {
+            if nd == 2 {
+                // across the edge: drop the offsets' components along it
+                let t: Vec<f64> = p(ra[1]).iter().zip(p(ra[0])).map(|(a, b)| a - b).collect();
+                let tt = dot(&t, &t);
+                if tt > 0.0 {
+                    for o in [&mut oa, &mut ob] {
+                        let s = dot(o, &t) / tt;
+                        for (x, y) in o.iter_mut().zip(&t) {
+                            *x -= s * y;
+                        }
+                    }
+                }
+            }
+            let s = dot(&oa, &ob);
+            s < 0.0 && clear(s, &oa, &ob)
+        }
+    }
 }
 
 /// The sum of the signed volumes of the straight-edged cells (5 tetrahedra each).
@@ -259,122 +710,48 @@ fn signed_cells_volume(cells: &[usize], points: &[f64]) -> f64 {
         .sum()
 }
 
-/// The outer faces among the parameter-box faces `candidates`: those that
-/// appear once (a welded seam of a clamped full turn makes its two sides
-/// cancel), with collapsed vertices removed (a quad with three distinct
-/// vertices becomes a triangle, one with fewer is dropped), oriented outward
-/// (the signed volume they enclose is made positive).
-fn hex_boundary(candidates: &[[usize; 4]], points: &[f64], dim: usize) -> (Vec<usize>, Vec<usize>) {
-    let mut count: HashMap<Vec<usize>, (usize, Vec<usize>)> = HashMap::new();
-    {
-        for face in candidates {
-            // distinct vertices in cyclic order
-            let mut ring: Vec<usize> = Vec::with_capacity(4);
-            for &v in face.iter() {
-                if ring.last() != Some(&v) && !(ring.len() == 3 && ring[0] == v) {
-                    ring.push(v);
-                }
-            }
-            if ring.len() > 1 && ring[0] == ring[ring.len() - 1] {
-                ring.pop();
-            }
-            let mut uniq = ring.clone();
-            uniq.sort_unstable();
-            uniq.dedup();
-            if uniq.len() < 3 || uniq.len() != ring.len() {
-                continue; // collapsed to a segment or a point (or folded): not a face
-            }
-            let e = count.entry(uniq).or_insert((0, ring));
-            e.0 += 1;
+/// Turns the boundary faces (consistently oriented, from the cells' order)
+/// outward: the volume they enclose by the divergence theorem, taken about
+/// the points' mean (so that a small solid far from the origin keeps it), is
+/// made positive.
+fn orient_outward(quads: &mut [usize], tris: &mut [usize], points: &[f64]) {
+    let n = points.len() / 3;
+    if n == 0 {
+        return;
+    }
+    let mut c = [0.0; 3];
+    for q in points.chunks_exact(3) {
+        for k in 0..3 {
+            c[k] += q[k] / n as f64;
         }
     }
-    let mut quads = Vec::new();
-    let mut tris = Vec::new();
-    let mut faces: Vec<&Vec<usize>> = count
-        .values()
-        .filter(|(n, _)| *n == 1)
-        .map(|(_, r)| r)
-        .collect();
-    faces.sort();
-    for ring in &faces {
-        if ring.len() == 4 {
-            quads.extend_from_slice(ring);
-        } else {
-            tris.extend_from_slice(ring);
-        }
+    let p = |i: usize| {
+        [
+            points[3 * i] - c[0],
+            points[3 * i + 1] - c[1],
+            points[3 * i + 2] - c[2],
+        ]
+    };
+    let tet = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+        a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0])
+    };
+    let mut vol = 0.0;
+    for q in quads.chunks_exact(4) {
+        vol += tet(p(q[0]), p(q[1]), p(q[2])) + tet(p(q[0]), p(q[2]), p(q[3]));
     }
-    if dim == 3 {
-        let p = |i: usize| [points[3 * i], points[3 * i + 1], points[3 * i + 2]];
-        let tet = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
-            a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-                + a[2] * (b[0] * c[1] - b[1] * c[0])
-        };
-        let mut vol = 0.0;
-        for q in quads.chunks_exact(4) {
-            vol += tet(p(q[0]), p(q[1]), p(q[2])) + tet(p(q[0]), p(q[2]), p(q[3]));
-        }
-        for t in tris.chunks_exact(3) {
-            vol += tet(p(t[0]), p(t[1]), p(t[2]));
-        }
-        if vol < 0.0 {
-            for q in quads.chunks_exact_mut(4) {
-                q.swap(1, 3);
-            }
-            for t in tris.chunks_exact_mut(3) {
-                t.swap(1, 2);
-            }
-        }
+    for t in tris.chunks_exact(3) {
+        vol += tet(p(t[0]), p(t[1]), p(t[2]));
     }
-    (quads, tris)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn cube_grid(n: usize) -> Vec<f64> {
-        let mut g = Vec::new();
-        for i in 0..n {
-            for j in 0..n {
-                for k in 0..n {
-                    g.extend([i as f64, j as f64, k as f64]);
-                }
-            }
+    if vol < 0.0 {
+        for q in quads.chunks_exact_mut(4) {
+            q.swap(1, 3);
         }
-        g
-    }
-
-    #[test]
-    fn cube_counts() {
-        let m = grid_mesh(&cube_grid(3), &[3, 3, 3], 3, &[false; 3], 1e-9);
-        assert_eq!(m.points.len() / 3, 27);
-        assert_eq!(m.cells.len() / 8, 8);
-        assert_eq!(m.boundary_quads.len() / 4, 24);
-        assert!(m.boundary_tris.is_empty());
-    }
-
-    #[test]
-    fn closed_axis_merges_its_seam() {
-        // a ring of 5 samples around (last = first)
-        let mut g = Vec::new();
-        for i in 0..2 {
-            for j in 0..5 {
-                let a = std::f64::consts::TAU * j as f64 / 4.0;
-                for k in 0..2 {
-                    let r = 1.0 + i as f64;
-                    g.extend([r * a.cos(), r * a.sin(), k as f64]);
-                }
-            }
+        for t in tris.chunks_exact_mut(3) {
+            t.swap(1, 2);
         }
-        let m = grid_mesh(&g, &[2, 5, 2], 3, &[false, true, false], 1e-9);
-        assert_eq!(m.points.len() / 3, 2 * 4 * 2);
-        assert_eq!(m.cells.len() / 8, 4);
-        assert_eq!(m.boundary_quads.len() / 4, 16);
     }
 }
-
-use crate::error::{Error, Result};
-use crate::tensor::{Direction, TensorSpline};
 
 /// Sample parameters of one direction: `count` equally spaced over the
 /// domain (the paper's PlotPoints), or by default every knot of the domain
@@ -448,9 +825,10 @@ pub struct SplineMesh {
 
 impl TensorSpline {
     /// Samples the spline on its grid (see [`sample_parameters`]) and builds
-    /// the quad (surface) or hexahedral (solid) mesh; a closed direction's
-    /// seam is merged and collapsed faces welded (tolerance `1e-10` of the
-    /// control net's size).
+    /// the quad (surface) or hexahedral (solid) mesh, welded as
+    /// [`grid_mesh`] does: a closed direction's seam by index, collapsed lines
+    /// and seams where the solid continues across within a tolerance relative
+    /// to each direction's extent.
     ///
     /// # Errors
     /// A curve, or a bad count.
@@ -481,11 +859,7 @@ impl TensorSpline {
         let grid = self.evaluate_grid(&refs, None)?;
         let shape: Vec<usize> = samples.iter().map(Vec::len).collect();
         let closed: Vec<bool> = self.directions().iter().map(|d| d.closed).collect();
-        let size = self
-            .control_points()
-            .iter()
-            .fold(1.0f64, |a, &x| a.max(x.abs()));
-        let mesh = grid_mesh(&grid, &shape, self.dim, &closed, 1e-10 * size);
+        let mesh = grid_mesh(&grid, &shape, self.dim, &closed, None)?;
         let npts = mesh.points.len() / self.dim;
         let mut params = vec![0.0; npts * self.ndir];
         let mut seen = vec![false; npts];
@@ -524,5 +898,133 @@ impl TensorSpline {
             params,
             det,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube_grid(n: usize) -> Vec<f64> {
+        let mut g = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    g.extend([i as f64, j as f64, k as f64]);
+                }
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn cube_counts() {
+        let m = grid_mesh(&cube_grid(3), &[3, 3, 3], 3, &[false; 3], None).unwrap();
+        assert_eq!(m.points.len() / 3, 27);
+        assert_eq!(m.cells.len() / 8, 8);
+        assert_eq!(m.boundary_quads.len() / 4, 24);
+        assert!(m.boundary_tris.is_empty());
+    }
+
+    #[test]
+    fn closed_axis_merges_its_seam() {
+        // a ring of 5 samples around (last = first)
+        let mut g = Vec::new();
+        for i in 0..2 {
+            for j in 0..5 {
+                let a = std::f64::consts::TAU * j as f64 / 4.0;
+                for k in 0..2 {
+                    let r = 1.0 + i as f64;
+                    g.extend([r * a.cos(), r * a.sin(), k as f64]);
+                }
+            }
+        }
+        let m = grid_mesh(&g, &[2, 5, 2], 3, &[false, true, false], None).unwrap();
+        assert_eq!(m.points.len() / 3, 2 * 4 * 2);
+        assert_eq!(m.cells.len() / 8, 4);
+        assert_eq!(m.boundary_quads.len() / 4, 16);
+        // the same ring not marked closed: its two end faces coincide with the
+        // solid on both sides, so they are glued as a seam
+        let open = grid_mesh(&g, &[2, 5, 2], 3, &[false; 3], None).unwrap();
+        assert_eq!(open.points.len(), m.points.len());
+        assert_eq!(open.boundary_quads.len(), m.boundary_quads.len());
+    }
+
+    fn boxed(size: [f64; 3], n: [usize; 3]) -> Vec<f64> {
+        let mut g = Vec::new();
+        for i in 0..n[0] {
+            for j in 0..n[1] {
+                for k in 0..n[2] {
+                    let t = [i, j, k];
+                    g.extend((0..3).map(|d| size[d] * t[d] as f64 / (n[d] - 1) as f64));
+                }
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn slender_boxes_keep_their_points() {
+        for size in [[1e6, 1e-5, 1e-5], [1e-8, 1e8, 1.0], [1e-300, 1e300, 1.0]] {
+            let m = grid_mesh(&boxed(size, [3, 2, 2]), &[3, 2, 2], 3, &[false; 3], None).unwrap();
+            assert_eq!(m.points.len() / 3, 12, "{size:?}");
+            assert_eq!(m.boundary_quads.len() / 4, 2 * (2 + 1 + 2), "{size:?}");
+        }
+    }
+
+    #[test]
+    fn a_folded_grid_keeps_its_faces() {
+        // y goes 0, 1, 0 along v: the v0 and v1 faces coincide with the cells on
+        // the same side (y > 0), and so do the two halves of the other faces
+        let mut g = Vec::new();
+        for i in 0..2 {
+            for j in 0..3 {
+                for k in 0..2 {
+                    g.extend([i as f64, if j == 1 { 1.0 } else { 0.0 }, k as f64]);
+                }
+            }
+        }
+        let m = grid_mesh(&g, &[2, 3, 2], 3, &[false; 3], None).unwrap();
+        assert_eq!(m.points.len() / 3, 12);
+        assert_eq!(m.boundary_quads.len() / 4, 2 * (2 + 2 + 1));
+    }
+
+    #[test]
+    fn collapsed_lines_become_points() {
+        // a solid cone over a square: the w1 face collapses to its apex
+        let mut g = Vec::new();
+        for i in 0..3 {
+            for j in 0..3 {
+                for k in 0..2 {
+                    let s = 1.0 - k as f64;
+                    g.extend([s * i as f64, s * j as f64, k as f64]);
+                }
+            }
+        }
+        let m = grid_mesh(&g, &[3, 3, 2], 3, &[false; 3], None).unwrap();
+        assert_eq!(m.points.len() / 3, 9 + 1);
+        // the base's 4 quads, and 4 sides of 2 triangles
+        assert_eq!(m.boundary_quads.len() / 4, 4);
+        assert_eq!(m.boundary_tris.len() / 3, 8);
+    }
+
+    #[test]
+    fn bad_input() {
+        let g = cube_grid(2);
+        let err = |r: Result<GridMesh>| r.unwrap_err().to_string();
+        assert_eq!(
+            err(grid_mesh(&g, &[2, 2, 2], 3, &[false; 3], Some(-1.0))),
+            "tol must be finite and at least 0, got -1"
+        );
+        assert!(err(grid_mesh(&g, &[2, 2, 1], 3, &[false; 3], None))
+            .starts_with("grid must have 2 or 3 axes"));
+        assert!(err(grid_mesh(&g[..9], &[2, 2, 2], 3, &[false; 3], None))
+            .starts_with("grid must hold (2, 2, 2) points"));
+        let mut bad = g.clone();
+        bad[4] = f64::NAN;
+        assert_eq!(
+            err(grid_mesh(&bad, &[2, 2, 2], 3, &[false; 3], None)),
+            "grid must be finite, got NaN at [1]"
+        );
     }
 }

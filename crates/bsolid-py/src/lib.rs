@@ -512,13 +512,15 @@ fn mesh_dict<'py>(
     Ok(d)
 }
 
-/// The mesh of a grid of points (`MakeMesh` / `MakePolyhedrons`).
+/// The mesh of a grid of points (`MakeMesh` / `MakePolyhedrons`); `tol`
+/// None welds by the core's relative rule.
 #[pyfunction]
+#[pyo3(signature = (grid, closed, tol=None))]
 fn mesh_from_grid<'py>(
     py: Python<'py>,
     grid: PyReadonlyArrayDyn<'py, f64>,
     closed: Vec<bool>,
-    tol: f64,
+    tol: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let shape = grid.shape().to_vec();
     if shape.len() < 3 || shape.len() > 4 {
@@ -536,7 +538,9 @@ fn mesh_from_grid<'py>(
         )));
     }
     let g = slice(&grid, "grid")?;
-    let m = py.detach(|| bsolid_core::mesh::grid_mesh(g, &shape[..nd], dim, &closed, tol));
+    let m = py
+        .detach(|| bsolid_core::mesh::grid_mesh(g, &shape[..nd], dim, &closed, tol))
+        .map_err(value_error)?;
     let d = mesh_dict(py, &m, dim, nd)?;
     d.set_item(
         "node_to_point",
