@@ -67,6 +67,17 @@ fn periodic_from_domain(d: &[f64], p: usize) -> Vec<f64> {
     k
 }
 
+/// The largest float below the finite `x`.
+fn below(x: f64) -> f64 {
+    if x > 0.0 {
+        f64::from_bits(x.to_bits() - 1)
+    } else if x < 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        -f64::from_bits(1)
+    }
+}
+
 impl TensorSpline {
     /// A new spline from a homogeneous wrapped net and its directions, the
     /// user-facing points and weights derived from it (inverse of `build_net`).
@@ -244,19 +255,46 @@ impl TensorSpline {
         }
         let (p, n) = (dir.degree, dir.n);
         let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
-        let period = dom[n] - dom[0];
         let new_dom = new_domain.unwrap_or_else(|| dom.clone());
-        // enough periods that the middle window never sees the ends
-        let reach = new_dom.len() + 2 * (p + 4);
+        // enough periods that the middle window never sees the ends: the
+        // window is one period and a few spans of the old knots (counted in
+        // old knots, not in new ones, of which an elevation by t has t + 1
+        // times as many: unrolling t times more periods made a closed
+        // elevation by 32 take seconds)
+        let reach = dom.len() + 2 * (p + 4);
         let half = reach.div_ceil(n) + 1;
         let periods = 2 * half + 1;
         let mid = half;
-        // unrolled knots: stored ones, then shifted copies
+        // unrolled knots from the domain's: the middle period's are the
+        // domain's as given, the others shifted copies. A copy keeps the
+        // domain's multiplicities: a short span that rounds away in it (the
+        // last span, one period below, about the seam) is given back as one
+        // float64 step, else a rounded knot would be taken for the seam the
+        // window is found by, and the result would come out a row off
         let total = periods * n + 2 * p + 1;
-        let mut tau = dir.knots.clone();
-        while tau.len() < total {
-            let i = tau.len();
-            tau.push(tau[i - n] + period);
+        let period = dom[n] - dom[0];
+        let s = mid * n + p;
+        let at = |i: usize| {
+            let q = i as isize - s as isize;
+            (q.div_euclid(n as isize), q.rem_euclid(n as isize) as usize)
+        };
+        let mut tau: Vec<f64> = (0..total)
+            .map(|i| {
+                let (k, r) = at(i);
+                if k == 0 {
+                    dom[r]
+                } else {
+                    dom[r] + k as f64 * period
+                }
+            })
+            .collect();
+        for i in (0..total - 1).rev() {
+            let r = at(i).1;
+            if dom[r] == dom[r + 1] {
+                tau[i] = tau[i + 1];
+            } else if !(tau[i] < tau[i + 1]) {
+                tau[i] = below(tau[i + 1]);
+            }
         }
         let seam = tau[mid * n + p];
         // the unrolled identity: unrolled point j is the user's point j mod n
@@ -433,7 +471,14 @@ impl TensorSpline {
                     // the image in period k, anchored at the knot at or below x
                     let j = dom.partition_point(|&d| d <= x).saturating_sub(1).min(n);
                     let base = tau[p + j + k * n];
-                    let v = base + (x - dom[j]);
+                    let mut v = base + (x - dom[j]);
+                    // an image of x below the top seam stays below the next
+                    // period's start: rounded onto it, it would be taken
+                    // for the seam that the window is found by
+                    let next = tau[p + (k + 1) * n];
+                    if x < hi && v >= next {
+                        v = below(next);
+                    }
                     if v >= tau[p] && v <= tau[periods * n + p] {
                         imgs.push(v);
                     }

@@ -40,7 +40,7 @@ const MAXP: usize = 9;
 
 /// One parametric direction: degree, knots (of the wrapped net when closed),
 /// number of user control points, closedness.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Direction {
     pub(crate) degree: usize,
     pub(crate) knots: Vec<f64>,
@@ -69,6 +69,19 @@ struct Cell {
     split: f64,
     below: u32,
     above: u32,
+}
+
+/// Equal when the defining data are (degree, knots, count, closedness): the
+/// rest is derived from them, and a derived table may hold NaN where it is
+/// never used (a span too short for the power form), which would make a
+/// direction unequal to itself.
+impl PartialEq for Direction {
+    fn eq(&self, other: &Self) -> bool {
+        self.degree == other.degree
+            && self.knots == other.knots
+            && self.n == other.n
+            && self.closed == other.closed
+    }
 }
 
 impl Direction {
@@ -668,14 +681,22 @@ impl TensorSpline {
                     if rational {
                         net[dst + dim] = w;
                     }
+                    // w P below the normal range while P is not: the point
+                    // would lose digits (or vanish) inside the net
+                    let lost = || {
+                        (0..dim).any(|c| {
+                            let p = user.points[src * dim + c].abs();
+                            p != 0.0 && net[dst + c].abs() < f64::MIN_POSITIVE.min(p)
+                        })
+                    };
                     if !net[dst..dst + stride].iter().all(|x| x.is_finite())
-                        || (rational && !(w > 0.0))
+                        || (rational && (!(w > 0.0) || lost()))
                     {
                         let shape: Vec<usize> = self.directions().iter().map(|d| d.n).collect();
                         return Err(Error::Invalid {
                             param: "weights".into(),
                             message: format!(
-                                "and control points do not fit in float64 together: weight * point overflows or the weight underflows at {}",
+                                "and control points do not fit in float64 together: weight * point overflows or underflows, or the weight underflows, at {}",
                                 index_of(src, &shape)
                             ),
                         });
