@@ -780,15 +780,16 @@ pub fn sample_parameters(
                 message: format!("must be at least 2 per direction, got {n}"),
             });
         }
-        return Ok((0..n)
-            .map(|i| {
-                if i + 1 == n {
-                    hi
-                } else {
-                    lo + (hi - lo) * i as f64 / (n - 1) as f64
-                }
-            })
-            .collect());
+        crate::limits::check("plot_points", "the sample parameters", &[n], 8)?;
+        let mut t = crate::limits::try_with_capacity(n)?;
+        t.extend((0..n).map(|i| {
+            if i + 1 == n {
+                hi
+            } else {
+                lo + (hi - lo) * i as f64 / (n - 1) as f64
+            }
+        }));
+        return Ok(t);
     }
     let k = dir.knots();
     let mut breaks: Vec<f64> = k[dir.degree()..=dir.n_net()].to_vec();
@@ -799,7 +800,12 @@ pub fn sample_parameters(
         _ if dir.degree() <= 1 => 1,
         _ => 24usize.div_ceil(spans).clamp(2, 8),
     };
-    let mut t = Vec::with_capacity(spans * per + 1);
+    let total = spans
+        .checked_mul(per)
+        .and_then(|c| c.checked_add(1))
+        .unwrap_or(usize::MAX);
+    crate::limits::check("per_span", "the sample parameters", &[total], 8)?;
+    let mut t = crate::limits::try_with_capacity(total)?;
     for w in breaks.windows(2) {
         for q in 0..per {
             t.push(w[0] + (w[1] - w[0]) * q as f64 / per as f64);
@@ -855,9 +861,29 @@ impl TensorSpline {
             .zip(counts)
             .map(|(d, &c)| sample_parameters(d, c, per_span))
             .collect::<Result<_>>()?;
+        let shape: Vec<usize> = samples.iter().map(Vec::len).collect();
+        // per grid point: its coordinates (grid, welded points), parameters,
+        // det J, a cell's corner indices and the welding tables, as bytes
+        let per_point = 8 * (3 * self.dim + 2 * self.ndir + 2) + 8 * (1 << self.ndir) + 64;
+        crate::limits::check(
+            if per_span.is_some() {
+                "per_span"
+            } else {
+                "plot_points"
+            },
+            &format!(
+                "the mesh ({} sample points)",
+                shape
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" x ")
+            ),
+            &shape,
+            per_point,
+        )?;
         let refs: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
         let grid = self.evaluate_grid(&refs, None)?;
-        let shape: Vec<usize> = samples.iter().map(Vec::len).collect();
         let closed: Vec<bool> = self.directions().iter().map(|d| d.closed).collect();
         let mesh = grid_mesh(&grid, &shape, self.dim, &closed, None)?;
         let npts = mesh.points.len() / self.dim;
