@@ -5,9 +5,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
-RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml $(wildcard Cargo.lock)
+RUST_SRC := $(shell find crates -path crates/bsolid-core/fuzz -prune -o \( -name '*.rs' -o -name 'Cargo.toml' \) -print) Cargo.toml $(wildcard Cargo.lock)
 
-.PHONY: all demo test test-rust test-python bench lint wheel clean
+.PHONY: all demo test test-rust test-python test-fuzz fuzz fuzz-tool bench lint wheel clean
 
 all: test
 
@@ -27,7 +27,7 @@ demo: $(VENV)/.built
 	$(VENV)/bin/bsolid paper --out out/paper
 	@echo "open out/paper/index.html for the gallery"
 
-test: test-rust test-python
+test: test-rust test-python test-fuzz
 
 # The core's tests on the kernels this CPU gets (AVX-512 or AVX2+FMA where it
 # has them), then the same build again with BSOLID_SIMD=baseline: the kernels'
@@ -39,6 +39,34 @@ test-rust:
 
 test-python: $(VENV)/.built
 	$(PY) -m pytest -q
+
+# cargo fuzz (nightly, libFuzzer) on the core: arbitrary input to the
+# constructor and evaluation, and chains of refinements (crates/bsolid-core/fuzz).
+# `make fuzz` runs each target FUZZ_TIME seconds, `make test` FUZZ_TEST_TIME.
+# The seed corpora in the repository are only read: what a run finds goes to
+# target/fuzz/corpus (cargo fuzz cmin it into the seeds when it adds coverage),
+# a crashing input to crates/bsolid-core/fuzz/artifacts.
+FUZZ_DIR := crates/bsolid-core/fuzz
+FUZZ_TARGETS := construct_evaluate refine
+FUZZ_TIME ?= 30
+FUZZ_TEST_TIME ?= 20
+FUZZ_RUN = cargo +nightly fuzz run --fuzz-dir $(FUZZ_DIR) --target-dir target/fuzz/build
+
+fuzz-tool:
+	@cargo fuzz --version >/dev/null 2>&1 || cargo install cargo-fuzz --locked
+
+fuzz test-fuzz: fuzz-tool
+	cargo +nightly fuzz build --fuzz-dir $(FUZZ_DIR) --target-dir target/fuzz/build
+	@for t in $(FUZZ_TARGETS); do \
+	  mkdir -p target/fuzz/corpus/$$t; \
+	  if $(FUZZ_RUN) $$t target/fuzz/corpus/$$t $(FUZZ_DIR)/corpus/$$t -- \
+	      -max_total_time=$(if $(filter fuzz,$@),$(FUZZ_TIME),$(FUZZ_TEST_TIME)) \
+	      -rss_limit_mb=2048 -timeout=25 > target/fuzz/$$t.log 2>&1; then \
+	    echo "fuzz $$t: $$(grep -E '^Done [0-9]+ runs' target/fuzz/$$t.log), no failure"; \
+	  else \
+	    tail -n 80 target/fuzz/$$t.log; echo "fuzz $$t failed (log: target/fuzz/$$t.log)"; exit 1; \
+	  fi; \
+	done
 
 # The peers side by side (writes BENCHMARKS.md), then the core's criterion benches.
 bench: $(VENV)/.built
