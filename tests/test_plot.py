@@ -155,3 +155,22 @@ def test_pyvista_backend_draws_translucent_faces(tmp_path):
     img = mpimg.imread(path)[..., :3]
     reddish = (img[..., 0] > 0.6) & (img[..., 1] < 0.6) & (img[..., 2] < 0.6)
     assert reddish.mean() > 0.05, "translucent faces are visible (depth peeling works)"
+
+
+def test_a_solid_collapsed_to_a_point_draws_without_warnings(tmp_path):
+    import warnings
+
+    solid = bsolid.BSplineSolid(np.zeros((2, 2, 2, 3)) + [1.0, 2.0, 3.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        img = _png(plot.Scene().add(solid), tmp_path)
+    assert img.shape == (560, 720, 3)
+
+
+def test_pyvista_backend_names_its_extra_when_missing(tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pyvista", None)  # import pyvista raises
+    with pytest.raises(ModuleNotFoundError, match=r"pip install bsolid\[vtk\]"):
+        plot.Scene().add(shapes.torus()).save(tmp_path / "pv.png", backend="pyvista")
+    assert not (tmp_path / "pv.png").exists()

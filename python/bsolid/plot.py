@@ -395,6 +395,9 @@ class Scene:
         w, h = self.image_size
         cx, cy = (xlo + xhi) / 2, (ylo + yhi) / 2
         half = 0.54 * max((xhi - xlo), (yhi - ylo) * w / h)
+        # a solid collapsed to a point still gets a view (a zero width makes
+        # matplotlib warn, in several lines, and choose one itself)
+        half = max(half, 1e-9 * max(abs(cx), abs(cy))) or 1.0
         ax.set_xlim(cx - half, cx + half)
         ax.set_ylim(cy - half * h / w, cy + half * h / w)
         ax.set_axis_off()
@@ -460,9 +463,10 @@ class Scene:
         return path
 
     def _save_pyvista(self, path):
-        import pyvista as pv
-
+        from ._extras import require
         from ._files import atomic_write
+
+        pv = require("pyvista", "vtk", "Scene.save(backend='pyvista')")
 
         faces, lines, points = self._primitives()
         pl = pv.Plotter(off_screen=True, window_size=list(self.image_size))
