@@ -62,3 +62,39 @@ def test_bad_export(tmp_path):
         io.export_mesh(shapes.box(), tmp_path / "x.dxf")
     with pytest.raises(TypeError, match="export_mesh needs a solid"):
         io.export_mesh(paper.curve_2d(), tmp_path / "x.stl")
+
+
+def test_an_open_solid_boundary_warns_and_the_cli_exits_1(tmp_path, monkeypatch):
+    """A solid's boundary is closed; an export of one that is not (faces lost
+    by the meshing) warns, and the CLI says so and exits 1."""
+    import warnings
+
+    import bsolid
+    from bsolid import cli, io, shapes
+    from bsolid.mesh import HexMesh
+
+    s = shapes.box()
+    m = s.mesh()
+    # drop half the cells: the boundary of what is left is still closed, so
+    # instead hand the exporter a mesh whose boundary lost a face
+    real = HexMesh.boundary
+
+    def lossy(self, triangles=False):
+        return real(self, triangles)[2:]
+
+    monkeypatch.setattr(HexMesh, "boundary", lossy)
+    with pytest.warns(io.ExportWarning, match="not a closed surface"):
+        io.export_mesh(m, tmp_path / "a.stl")
+    path = tmp_path / "box.json"
+    bsolid.save(path, s)
+    assert cli.main(["export", str(path), "-o", str(tmp_path / "b.stl")]) == 1
+
+
+def test_an_empty_export_is_refused(tmp_path):
+    import bsolid
+    from bsolid.mesh import QuadMesh
+
+    empty = QuadMesh(np.zeros((0, 3)), np.zeros((0, 4), dtype=np.int64))
+    with pytest.raises(ValueError, match="nothing to write"):
+        bsolid.io.export_mesh(empty, tmp_path / "e.stl")
+    assert not (tmp_path / "e.stl").exists()

@@ -301,9 +301,18 @@ def _cmd_export(args):
     if count == 0:
         _error("export", f"nothing written: the mesh of {label} has no {what}, so {args.output} would be empty")
         return 1
-    io.export_mesh(mesh, args.output)
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        io.export_mesh(mesh, args.output)
+    incomplete = False
+    for w in caught:
+        print(f"bsolid export: warning: {w.message}", file=sys.stderr)
+        incomplete |= issubclass(w.category, io.ExportWarning)
     print(f"wrote {args.output}: {label}, {count} {what}")
-    return 0
+    # exit code 0 only when the file holds what was asked for
+    return 1 if incomplete else 0
 
 
 def _cmd_convert(args):

@@ -30,11 +30,12 @@ import warnings
 
 import numpy as np
 
+from ._extras import require
 from ._files import atomic_target, atomic_write, file_kind
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface
 
 __all__ = [
-    "FORMAT_VERSION", "FileFormatError", "PrecisionWarning", "Entry", "Model", "to_dict", "from_dict", "save", "load",
+    "FORMAT_VERSION", "FileFormatError", "PrecisionWarning", "ExportWarning", "Entry", "Model", "to_dict", "from_dict", "save", "load",
     "load_model", "read_geomdl", "write_geomdl", "read_splinepy", "write_splinepy", "export_mesh", "read_any",
 ]
 
@@ -56,6 +57,11 @@ class FileFormatError(ValueError):
 class PrecisionWarning(UserWarning):
     """An export lost geometry to its format's precision (float32 coordinates
     that make triangles degenerate)."""
+
+
+class ExportWarning(UserWarning):
+    """An export holds less than was asked for: the boundary of a solid that
+    is not a closed surface."""
 
 
 class Entry:
@@ -822,6 +828,12 @@ def export_mesh(obj, path, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     PrecisionWarning
         A float32 format (STL, glTF/GLB) on which triangles become degenerate
         after the cast to float32, with their number.
+    ExportWarning
+        A solid's boundary that is not a closed surface (a solid's always is;
+        an open one means the meshing lost faces).
+
+    An export that would hold nothing (no cells, or no boundary triangles)
+    is refused with a ValueError and writes no file.
     """
     from .mesh import HexMesh, QuadMesh
 
@@ -840,6 +852,8 @@ def export_mesh(obj, path, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     dim = mesh.points.shape[1]
     if dim > 3:
         raise ValueError(f"{fmt} holds points of at most 3 coordinates, got {dim}")
+    if len(mesh.cells) == 0:
+        raise ValueError(f"nothing to write to {str(path)!r}: the mesh has no cells")
     if ext in (".vtu", ".vtk"):
         m = mesh.to_meshio()
         if dim < 3:
@@ -851,6 +865,14 @@ def export_mesh(obj, path, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     else:
         tri = mesh.triangles()
     tri = np.asarray(tri, dtype=np.int64).reshape(-1, 3)
+    if len(tri) == 0:
+        raise ValueError(f"nothing to write to {str(path)!r}: the mesh has no boundary triangles")
+    if isinstance(mesh, HexMesh) and not mesh.boundary_mesh().is_closed():
+        warnings.warn(
+            f"the boundary written to {str(path)!r} is not a closed surface ({len(tri)} triangles), "
+            "though a solid's boundary is: the meshing lost faces",
+            ExportWarning, stacklevel=2,
+        )
     pts = _pad3(np.asarray(mesh.points, dtype=np.float64))
     used = np.unique(tri)
     remap = np.full(len(pts), -1)
@@ -859,7 +881,7 @@ def export_mesh(obj, path, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     if ext in FLOAT32_FORMATS:
         _warn_float32(pts, tri, fmt)
     if ext in (".glb", ".gltf"):
-        import trimesh
+        trimesh = require("trimesh", "io", f"export_mesh to {ext}")
 
         from matplotlib.colors import to_rgba
 
@@ -874,8 +896,7 @@ def export_mesh(obj, path, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
             data = files["model.gltf"] if isinstance(files, dict) else files
         atomic_write(path, data if isinstance(data, bytes) else data.encode())
         return
-    import meshio
-
+    meshio = require("meshio", "io", f"export_mesh to {ext}")
     _meshio_atomic(meshio.Mesh(pts, [("triangle", tri.astype(np.int32))]), path, ext)
 
 

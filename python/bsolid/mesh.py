@@ -27,6 +27,7 @@ import numpy as np
 
 from . import _core
 from ._convert import as_bool, as_float_array, per_direction
+from ._extras import require
 
 __all__ = ["QuadMesh", "HexMesh", "make_mesh", "make_polyhedrons", "HEX_FACES"]
 
@@ -184,7 +185,7 @@ class QuadMesh(_Mesh):
 
     def to_meshio(self):
         """A ``meshio.Mesh`` (quads or triangles, with point data); needs meshio."""
-        import meshio
+        meshio = require("meshio", "io", "to_meshio()")
 
         pts = self.points if self.points.shape[1] == 3 else np.column_stack([self.points, np.zeros(len(self.points))])
         kind = "triangle" if self.cells.shape[1] == 3 else "quad"
@@ -192,7 +193,7 @@ class QuadMesh(_Mesh):
 
     def to_pyvista(self):
         """A ``pyvista.PolyData``; needs pyvista (extra ``bsolid[vtk]``)."""
-        import pyvista as pv
+        pv = require("pyvista", "vtk", "to_pyvista()")
 
         pts = self.points if self.points.shape[1] == 3 else np.column_stack([self.points, np.zeros(len(self.points))])
         faces = np.column_stack([np.full(len(self.cells), self.cells.shape[1]), self.cells]).ravel()
@@ -292,13 +293,13 @@ class HexMesh(_Mesh):
 
     def to_meshio(self):
         """A ``meshio.Mesh`` of hexahedra with the point data; needs meshio."""
-        import meshio
+        meshio = require("meshio", "io", "to_meshio()")
 
         return meshio.Mesh(self.points, [("hexahedron", np.asarray(self.cells))], point_data=self.point_data)
 
     def to_pyvista(self):
         """A ``pyvista.UnstructuredGrid``; needs pyvista (extra ``bsolid[vtk]``)."""
-        import pyvista as pv
+        pv = require("pyvista", "vtk", "to_pyvista()")
 
         cells = np.column_stack([np.full(len(self.cells), 8), self.cells]).ravel()
         grid = pv.UnstructuredGrid(cells, np.full(len(self.cells), 12, dtype=np.uint8), self.points)
