@@ -40,6 +40,10 @@ use std::sync::OnceLock;
 pub(crate) trait Kernel {
     /// What the loop returns.
     type Output;
+    /// Whether the AVX-512 copy runs where the CPU has it; by default the
+    /// AVX2+FMA copy runs there too: a kernel opts in where it was measured
+    /// faster (docs/architecture.md, "Build flags").
+    const USE_AVX512: bool = false;
     /// The loop, with products accumulated by fused multiply-adds when `FMA`.
     fn run<const FMA: bool>(self) -> Self::Output;
 }
@@ -131,7 +135,7 @@ pub(crate) fn run_on<K: Kernel>(isa: Isa, k: K) -> K::Output {
         // SAFETY: `run_avx512` enables only the features that `cpu_has`
         // has just found on this CPU (and its operating system).
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 if cpu_has(Isa::Avx512) => unsafe { run_avx512(k) },
+        Isa::Avx512 if K::USE_AVX512 && cpu_has(Isa::Avx512) => unsafe { run_avx512(k) },
         // a build for a CPU with FMA (`-C target-cpu=native`) needs no check
         _ if cfg!(target_feature = "fma") => k.run::<true>(),
         // SAFETY: as above, for `run_avx2_fma`
@@ -179,6 +183,7 @@ mod tests {
 
     impl Kernel for Dot<'_> {
         type Output = f64;
+        const USE_AVX512: bool = true;
         #[inline(always)]
         fn run<const FMA: bool>(self) -> f64 {
             self.0
