@@ -1547,18 +1547,20 @@ impl TensorSpline {
                         let hom = &mut hom[mi * mv * mw * c..(mi + 1) * mv * mw * c];
                         kernels::grid_w_hom(c, t2, &mats[2], m[2], mv, n3, hom);
                     }
-                    let o = &mut buf[..];
-                    for bi in 0..mv {
-                        for g in 0..mw {
-                            for mi in 0..nset {
-                                let base = (mi * mv * mw + bi * mw + g) * c;
-                                pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
-                            }
-                            let off = (bi * mw + g) * per_point;
-                            set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
-                        }
-                    }
-                    kernels::copy_checked(o, out, per_point).map(|k| (a, k))
+                    simd::dispatch(GridTail {
+                        set,
+                        hom,
+                        pt,
+                        res,
+                        o: &mut buf[..],
+                        out,
+                        mv,
+                        mw,
+                        c,
+                        dim,
+                        rational,
+                    })
+                    .map(|k| (a, k))
                 },
             )
             .flatten()
@@ -1644,6 +1646,57 @@ impl Kernel for GeneralRows<'_> {
         } else {
             spline.general_rows(p, set, s, o, per_point);
         }
+    }
+}
+
+/// The end of a grid row that is not fused: each point's homogeneous
+/// derivatives `hom` (per multi-index, `mv * mw` points of stride `c`) turned
+/// into its outputs by `set` (the quotient rule when rational), into the
+/// buffer `o`, then copied to `out` and checked, as a [`Kernel`]. The first
+/// point that is not finite.
+struct GridTail<'a, T> {
+    set: &'a DerivSet,
+    hom: &'a [f64],
+    pt: &'a mut [f64],
+    res: &'a mut [f64],
+    o: &'a mut [f64],
+    out: &'a mut [T],
+    mv: usize,
+    mw: usize,
+    c: usize,
+    dim: usize,
+    rational: bool,
+}
+
+impl<T: Slot> Kernel for GridTail<'_, T> {
+    type Output = Option<usize>;
+    #[inline(always)]
+    fn run<const F: bool>(self) -> Option<usize> {
+        let GridTail {
+            set,
+            hom,
+            pt,
+            res,
+            o,
+            out,
+            mv,
+            mw,
+            c,
+            dim,
+            rational,
+        } = self;
+        let per_point = set.outputs.len() * dim;
+        for bi in 0..mv {
+            for g in 0..mw {
+                for mi in 0..set.indices.len() {
+                    let base = (mi * mv * mw + bi * mw + g) * c;
+                    pt[mi * c..(mi + 1) * c].copy_from_slice(&hom[base..base + c]);
+                }
+                let off = (bi * mw + g) * per_point;
+                set.finish(pt, c, dim, rational, res, &mut o[off..off + per_point]);
+            }
+        }
+        kernels::copy_checked(o, out, per_point)
     }
 }
 
@@ -1772,6 +1825,7 @@ impl QuotientBox {
 
     /// `S^(k) = (A^(k) - sum_{0 < l <= min(k, degree)} C(k, l) w^(l) S^(k-l)) / w^(0)`
     /// for every k of the box in lexicographic order, into `res` (`dim` per k).
+    #[inline(always)]
     fn finish(&self, hom: &[f64], c: usize, dim: usize, res: &mut [f64]) {
         let [m0, m1, m2] = self.m;
         let [p0, p1, p2] = self.degree;
@@ -1905,6 +1959,7 @@ impl DerivSet {
 
     /// Turns the homogeneous derivatives `hom` (stride `c` per multi-index) into
     /// the requested derivatives of the spline, written to `out`.
+    #[inline(always)]
     fn finish(
         &self,
         hom: &[f64],

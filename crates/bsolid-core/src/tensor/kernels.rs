@@ -53,6 +53,7 @@ impl Slot for MaybeUninit<f64> {
 
 /// Copies `src` to `dst`; the index of the first group of `per` values with a
 /// non-finite value, if any.
+#[inline(always)]
 pub(super) fn copy_checked<T: Slot>(src: &[f64], dst: &mut [T], per: usize) -> Option<usize> {
     let mut bad = None;
     for (k, (d, &v)) in dst.iter_mut().zip(src).enumerate() {
