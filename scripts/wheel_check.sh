@@ -33,7 +33,8 @@ if [ "$(uname -m)" = x86_64 ] && command -v objdump >/dev/null; then
   # per function: how many instructions use a ymm register or are VEX-encoded
   # (AVX mnemonics start with v: vmovupd, vfmadd231pd, vbroadcastsd, vzeroupper ...)
   awk '
-    /^[0-9a-f]+ <.*>:$/ { fn = substr($0, index($0, "<") + 1); sub(/>:$/, "", fn); next }
+    # one function per address (demangled names drop the generic arguments)
+    /^[0-9a-f]+ <.*>:$/ { fn = $1 " " substr($0, index($0, "<") + 1); sub(/>:$/, "", fn); next }
     /^ *[0-9a-f]+:\t/ {
       n[fn]++
       split($0, part, "\t"); ins = part[2]
@@ -44,7 +45,7 @@ if [ "$(uname -m)" = x86_64 ] && command -v objdump >/dev/null; then
       for (f in n) {
         if (f ~ /bsolid_core::simd::run_(avx2_fma|avx512)/) { kern++; kavx += avx[f] + 0; continue }
         # the fma of compiler_builtins, behind its own CPU check (and never called: libfma)
-        if (f ~ /^compiler_builtins::.*::fma_with_fma4?$/) continue
+        if (f ~ / compiler_builtins::.*::fma_with_fma4?$/) continue
         base++
         if (avx[f] > 0) { bad++; print "  AVX outside the dispatched copies: " f " (" avx[f] " instructions)" }
       }
