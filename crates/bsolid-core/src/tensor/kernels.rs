@@ -168,6 +168,10 @@ impl PowerForm {
                 }
             }
         }
+        if !ok {
+            // the general kernels serve this direction: keep no partial table
+            return Self::default();
+        }
         Self {
             coef,
             origin,
