@@ -174,3 +174,14 @@ def test_pyvista_backend_names_its_extra_when_missing(tmp_path, monkeypatch):
     with pytest.raises(ModuleNotFoundError, match=r"pip install bsolid\[vtk\]"):
         plot.Scene().add(shapes.torus()).save(tmp_path / "pv.png", backend="pyvista")
     assert not (tmp_path / "pv.png").exists()
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: plot.Scene(image_size=(10**6, 10**6)), "image_size: a picture of 1000000 x 1000000 pixels exceeds 32768"),
+    (lambda: plot.Scene(image_size=(720, 560), dpi=float("nan")), "dpi must be a positive finite number"),
+    (lambda: plot.Scene(image_size=(720, 560)).save("x.png", dpi=10**5), "dpi: a picture of 720000 x 560000 pixels"),
+    (lambda: plot.plot_basis(2, [0, 0, 0, 1, 1, 1], 0, samples=10**12), "samples must be at most"),
+])
+def test_picture_sizes_are_checked_before_rendering(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()

@@ -17,6 +17,7 @@ Scene(2 items, view_point=(3.0, -1.6, 0.8))
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass
 
@@ -31,6 +32,23 @@ __all__ = ["Style", "Lattice", "Points", "Lines", "Scene", "plot_basis", "plot_t
 MMA_BLUE = (0.36841, 0.50677, 0.70979)
 #: The default colour of solids and surfaces (a warm gold).
 GOLD = (1.0, 0.82, 0.36)
+
+
+#: The longest side of a picture in pixels (matplotlib's own limit is 2^16).
+MAX_IMAGE_SIDE = 1 << 15
+
+
+def _check_image(image_size, scale, name):
+    """Refuse a picture above MAX_IMAGE_SIDE per side or whose RGBA buffer is
+    above the size limit of bsolid.set_limits, naming ``name``."""
+    from ._limits import limits
+
+    w, h = (float(x) * scale for x in image_size)
+    if not (w <= MAX_IMAGE_SIDE and h <= MAX_IMAGE_SIDE):
+        raise ValueError(f"{name}: a picture of {w:.0f} x {h:.0f} pixels exceeds {MAX_IMAGE_SIDE} pixels per side")
+    need = 4 * w * h
+    if need > limits()["max_bytes"]:
+        raise ValueError(f"{name}: a picture of {w:.0f} x {h:.0f} pixels would need {need:.0f} bytes, above the limit of {limits()['max_bytes']} bytes")
 
 
 @dataclass(frozen=True)
@@ -144,6 +162,9 @@ class Scene:
         w, h = image_size
         if not (w >= 16 and h >= 16):
             raise ValueError(f"image_size must be at least 16 x 16 pixels, got {image_size!r}")
+        _check_image((w, h), 1.0, "image_size")
+        if not (isinstance(dpi, (int, float)) and math.isfinite(dpi) and dpi > 0):
+            raise ValueError(f"dpi must be a positive finite number, got {dpi!r}")
         self.view_point = tuple(float(x) for x in vp)
         self.boxed = bool(boxed)
         self.axes = bool(axes)
@@ -457,6 +478,9 @@ class Scene:
                 raise ValueError(f"the pyvista backend writes .png only, got {str(path)!r}")
             self._save_pyvista(path)
         elif backend == "matplotlib":
+            if dpi is not None and not (isinstance(dpi, (int, float)) and math.isfinite(dpi) and dpi > 0):
+                raise ValueError(f"dpi must be a positive finite number, got {dpi!r}")
+            _check_image(self.image_size, (dpi or self.dpi) / self.dpi, "dpi" if dpi else "image_size")
             save_figure(self.figure(), path, dpi=dpi or self.dpi)
         else:
             raise ValueError(f"backend must be 'matplotlib' or 'pyvista', got {backend!r}")
@@ -534,6 +558,12 @@ def plot_basis(degree, knots, index, samples=301, deriv=0, color=MMA_BLUE, image
 
     from .splines import basis
 
+    from ._convert import as_int
+
+    samples = as_int(samples, "samples", minimum=2)
+    _check_image(image_size, 1.0, "image_size")
+    if samples > MAX_IMAGE_SIDE * 16:
+        raise ValueError(f"samples must be at most {MAX_IMAGE_SIDE * 16} for a plot, got {samples}")
     k = np.asarray(knots, dtype=float)
     t = np.linspace(k[0], k[-1], samples)
     fig = Figure(figsize=(image_size[0] / dpi, image_size[1] / dpi), dpi=dpi)
