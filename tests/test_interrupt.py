@@ -29,10 +29,15 @@ except KeyboardInterrupt:
     print("interrupted", time.monotonic() - t)
 """
 
-# uninterrupted, measured here: evaluate 35 s, jacobian 66 s, the grid 180 s
+# uninterrupted, measured here: evaluate 35 s, jacobian 66 s, invert about 80 s, the grid 180 s
 CASES = {
     "evaluate": ("x = np.random.default_rng(0).uniform(0, 1, (20_000_000, 3))", "s.evaluate(x)"),
     "jacobian": ("x = np.random.default_rng(0).uniform(0, 1, (20_000_000, 3))", "s.jacobian(x)"),
+    # 2e7 points to invert on the torus (about 4 us a point here)
+    "invert": (
+        "s = shapes.torus(); x = s.evaluate(np.random.default_rng(0).uniform(0, 1, (20_000_000, 3)))",
+        "s.invert(x)",
+    ),
     # a rational solid of degree (7, 8, 8): a second derivative on 300^3 points takes minutes
     "evaluate_grid": (
         "s = shapes.torus().elevate_degree(0, 6).elevate_degree(1, 6).elevate_degree(2, 6); g = np.linspace(0, 1, 300)",

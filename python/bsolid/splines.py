@@ -662,7 +662,7 @@ class BSplineSolid(_TensorProduct):
         vanishes on the cell boundary, like a collapsed axis or pole)."""
         from .analysis import ValidityReport
 
-        return ValidityReport.from_cells(self._s.cell_jacobians(as_int(samples, "samples", minimum=0)), self)
+        return ValidityReport.from_cells(self._s.cell_jacobians(as_int(samples, "samples", minimum=1)), self)
 
     def is_valid(self) -> bool:
         """True when no knot-span cell is folded (see :meth:`validity_report`)."""

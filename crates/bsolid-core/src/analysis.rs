@@ -14,6 +14,14 @@ use crate::tensor::{Direction, TensorSpline};
 /// # Errors
 /// [`Error::OutOfMemory`] when the `2 n` values cannot be allocated.
 pub fn gauss_legendre(n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+    if n > MAX_GAUSS_POINTS {
+        return Err(Error::Invalid {
+            param: "points_per_span".into(),
+            message: format!(
+                "must be at most {MAX_GAUSS_POINTS} (a Gauss rule of n points is exact for degree 2n - 1), got {n}"
+            ),
+        });
+    }
     let mut x = try_filled(n, 0.0)?;
     let mut w = try_filled(n, 0.0)?;
     for i in 0..n.div_ceil(2) {
@@ -461,13 +469,27 @@ impl TensorSpline {
             size_of::<Inversion>(),
         )?;
         let mut out = try_with_capacity(points.len() / 3)?;
-        points
-            .par_chunks_exact(3)
-            .map(|p| starts.invert_one(self, [p[0], p[1], p[2]], tol))
-            .collect_into_vec(&mut out);
+        let mut block = Vec::new();
+        for (b, chunk) in points.chunks(3 * INVERT_BLOCK).enumerate() {
+            if b > 0 {
+                crate::limits::check_interrupt()?;
+            }
+            chunk
+                .par_chunks_exact(3)
+                .map(|p| starts.invert_one(self, [p[0], p[1], p[2]], tol))
+                .collect_into_vec(&mut block);
+            out.append(&mut block);
+        }
         Ok(out)
     }
 }
+
+/// Gauss points per span at most: exact for polynomials of degree 2047, far
+/// beyond any spline's (the rule's Newton iteration costs O(n^2)).
+pub const MAX_GAUSS_POINTS: usize = 1024;
+
+/// Points inverted between two questions to the interrupt hook.
+const INVERT_BLOCK: usize = 8192;
 
 /// Points of the start grid at most (768 KiB; each point to invert is
 /// compared with all of them).
