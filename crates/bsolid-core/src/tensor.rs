@@ -35,6 +35,12 @@ const CHUNK: usize = 2048;
 /// Points per block of a scattered call: the interrupt hook is asked between
 /// blocks (a few milliseconds of work each on the fast kernels).
 const BLOCK: usize = 64 * CHUNK;
+/// Work per block of a grid, in output values times homogeneous
+/// derivatives times the v and w widths of the basis: a 100^3 value grid of
+/// degree 3 or less is one parallel pass (cutting it into blocks of a million
+/// values measured 5-10 % slower), while a slow grid (a high-order rational
+/// derivative of a high degree) is asked about interrupts every few seconds.
+const GRID_WORK: usize = 1 << 26;
 /// Degrees below this use the stack-only value kernel.
 const MAXP: usize = 9;
 
@@ -1466,14 +1472,18 @@ impl TensorSpline {
     /// Separable grid evaluation into `out`; like [`Self::scattered`], a
     /// non-finite result is an error.
     ///
-    /// The u values go in blocks of about a million output values (at least a
-    /// few rows per thread); the interrupt hook is asked between blocks.
+    /// The u values go in blocks of about [`GRID_WORK`] (at least a few rows
+    /// per thread); the interrupt hook is asked between blocks.
     fn grid<T: Slot>(&self, grids: [&[f64]; 3], set: &DerivSet, out: &mut [T]) -> Result<()> {
         if out.is_empty() {
             return Ok(());
         }
         let per_u = grids[1].len() * grids[2].len() * set.outputs.len() * self.dim;
-        let rows = (BLOCK * 8 / per_u).max(4 * rayon::current_num_threads());
+        let work_per_u = per_u
+            * set.indices.len()
+            * (self.dirs[1].degree + 1)
+            * (self.dirs[2].degree + 1);
+        let rows = (GRID_WORK / work_per_u).max(4 * rayon::current_num_threads());
         for (b, (u, o)) in grids[0]
             .chunks(rows)
             .zip(out.chunks_mut(rows * per_u))
