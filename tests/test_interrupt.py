@@ -1,7 +1,8 @@
 """Long work can be interrupted (docs/limits.md): the core asks Python's
 signal handlers between blocks of work, so Ctrl-C stops a long call with
 KeyboardInterrupt. Each case runs in its own process; a SIGINT arrives one
-second in, and the call, which would run for minutes, must stop long before.
+second in, and the call, which would run for half a minute or more, must
+stop within seconds.
 """
 
 from __future__ import annotations
@@ -29,9 +30,11 @@ except KeyboardInterrupt:
     print("interrupted", time.monotonic() - t)
 """
 
-# uninterrupted, measured here: evaluate 35 s, jacobian 66 s, invert about 80 s, the grid 180 s
+# uninterrupted, measured here on an idle machine: evaluate 35 s, jacobian
+# 33 s, invert about 80 s, the grid 180 s; without the hook, Python would see
+# the SIGINT only when the call returns
 CASES = {
-    "evaluate": ("x = np.random.default_rng(0).uniform(0, 1, (20_000_000, 3))", "s.evaluate(x)"),
+    "evaluate": ("x = np.random.default_rng(0).uniform(0, 1, (40_000_000, 3))", "s.evaluate(x)"),
     "jacobian": ("x = np.random.default_rng(0).uniform(0, 1, (20_000_000, 3))", "s.jacobian(x)"),
     # 2e7 points to invert on the torus (about 4 us a point here)
     "invert": (
@@ -54,6 +57,6 @@ def test_ctrl_c_stops_long_calls(name):
     assert r.returncode == 0, r.stderr[-2000:]
     word, seconds = r.stdout.split()
     assert word == "interrupted", r.stdout
-    # the uninterrupted call takes minutes; stopping within a block's time
-    # is well under this bound even on a loaded machine
-    assert float(seconds) < 30, r.stdout
+    # a block takes about 0.1 s here: stopping within 5 s of the signal
+    # (at 1 s) holds on a loaded machine, and fails without the hook
+    assert float(seconds) < 6, r.stdout
