@@ -42,6 +42,7 @@ CASES = [
     ("elevate-above-64", "bsolid.BSplineCurve(np.zeros((61, 2)), degree=60).elevate_degree(times=5)", "ValueError", "degree must be at most 64"),
     # below a raised limit the allocation fails: a MemoryError, not an abort
     ("memory-error-below-the-limit", "bsolid.set_limits(max_bytes=1 << 40); bsolid.BSplineCurve([[0.0], [1.0]]).evaluate(np.zeros(10**9))", "MemoryError", ""),
+    ("memory-error-in-meshing", "shapes.torus().mesh(plot_points=300)", "MemoryError", "out of memory"),
     ("memory-error-in-sampling", "bsolid.BSplineCurve([[0.0], [1.0]]).sample(plot_points=10**9)", "MemoryError", "out of memory"),
     ("memory-error-in-a-long-refinement", "shapes.torus().refine(0, np.linspace(0.01, 0.99, 10**6))", "MemoryError", "out of memory"),
     ("memory-error-in-refinement", "bsolid.set_limits(max_bytes=1 << 40); k = np.linspace(0.001, 0.999, 1500); shapes.box().refine(0, k).refine(1, k).refine(2, k)", "MemoryError", "out of memory"),

@@ -391,6 +391,17 @@ pub fn grid_mesh(
             });
         }
     }
+    // the mesh's tables (points, cells, welding maps, boundary faces) at
+    // their peak, about 200 bytes a grid point beyond the grid itself: checked
+    // against the limit, then reserved once and released, so that memory the
+    // system cannot give is a MemoryError here rather than an abort later
+    let peak = crate::limits::check(
+        "grid",
+        "the mesh's tables",
+        &[grid.len() / dim.max(1)],
+        8 * (2 * dim + 8) + 8 * (1 << nd) + 64,
+    )?;
+    drop(crate::limits::try_with_capacity::<u8>(peak)?);
     let tols = Tolerances::new(grid, shape, dim, tol);
     let st = strides(shape);
     let (ids, first) = node_ids(shape, closed);
