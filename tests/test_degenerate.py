@@ -98,7 +98,7 @@ def test_bsolid_info_reports_a_degenerate_solid(tmp_path):
 @pytest.mark.parametrize(
     "call, pattern",
     [
-        (lambda s: s.validity_report(samples=0), r"samples must be at least 1, got 0"),
+        (lambda s: s.validity_report(samples=0), r"samples must be (an integer of )?at least 1, got 0"),
         (lambda s: s.quadrature(10**9), r"points_per_span: the quadrature rule would need"),
         (lambda s: s.quadrature([1, 1, 10**12]), r"points_per_span: the quadrature rule would need"),
         (lambda s: s.validity_report(samples=10**7), r"samples: the det J samples would need"),
