@@ -51,9 +51,7 @@ pub fn set_max_bytes(bytes: usize) -> usize {
 /// The bytes of `counts` items multiplied together, of `item` bytes each,
 /// or `None` if that overflows `usize`.
 pub fn bytes_of(counts: &[usize], item: usize) -> Option<usize> {
-    counts
-        .iter()
-        .try_fold(item, |acc, &c| acc.checked_mul(c))
+    counts.iter().try_fold(item, |acc, &c| acc.checked_mul(c))
 }
 
 /// Checks that a request of `counts` (multiplied) items of `item` bytes fits

@@ -234,7 +234,11 @@ impl TensorSpline {
         crate::limits::check(
             &format!("{}-direction", DIRECTION_NAMES[axis]),
             "the refinement operator (control points along it, squared)",
-            &[dir.n_net() + 4 * (dir.degree + 4), dir.n_net() + 4 * (dir.degree + 4), 6],
+            &[
+                dir.n_net() + 4 * (dir.degree + 4),
+                dir.n_net() + 4 * (dir.degree + 4),
+                6,
+            ],
             8,
         )?;
         if !dir.closed {

@@ -224,7 +224,12 @@ impl FatCurve {
             acc.resize(w, 0.0);
             for skip in 0..q {
                 xs.clear();
-                xs.extend(args.iter().enumerate().filter(|&(i, _)| i != skip).map(|(_, &x)| x));
+                xs.extend(
+                    args.iter()
+                        .enumerate()
+                        .filter(|&(i, _)| i != skip)
+                        .map(|(_, &x)| x),
+                );
                 // the values to insert: each value's copies beyond the old ones
                 extra.clear();
                 let mut i = 0;

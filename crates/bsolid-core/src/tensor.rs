@@ -513,10 +513,16 @@ impl TensorSpline {
         wscale: f64,
     ) -> Result<TensorSpline> {
         let ndir = degree.len();
-        if !(1..=3).contains(&ndir) || knots.len() != ndir || n.len() != ndir || closed.len() != ndir {
+        if !(1..=3).contains(&ndir)
+            || knots.len() != ndir
+            || n.len() != ndir
+            || closed.len() != ndir
+        {
             return Err(Error::Invalid {
                 param: "degree".into(),
-                message: format!("needs 1 to 3 directions with knots, counts and closed flags each, got {ndir}"),
+                message: format!(
+                    "needs 1 to 3 directions with knots, counts and closed flags each, got {ndir}"
+                ),
             });
         }
         if dim == 0 {
@@ -525,7 +531,11 @@ impl TensorSpline {
                 message: "must be at least 1, got 0".into(),
             });
         }
-        let mut dirs = [Direction::trivial(), Direction::trivial(), Direction::trivial()];
+        let mut dirs = [
+            Direction::trivial(),
+            Direction::trivial(),
+            Direction::trivial(),
+        ];
         for d in 0..ndir {
             let pre = dir_prefix(ndir, d);
             crate::limits::check_degree(&pre, degree[d] as i64)?;
@@ -547,7 +557,12 @@ impl TensorSpline {
         }
         crate::error::check_finite("net", net, &[net.len()])?;
         if rational {
-            if let Some(k) = net.iter().skip(dim).step_by(stride).position(|&w| !(w > 0.0)) {
+            if let Some(k) = net
+                .iter()
+                .skip(dim)
+                .step_by(stride)
+                .position(|&w| !(w > 0.0))
+            {
                 return Err(Error::NonPositiveWeight {
                     at: format!("net point {k}"),
                     value: net[k * stride + dim],
@@ -1087,7 +1102,12 @@ impl TensorSpline {
     }
 
     /// [`Self::scattered`] on one block: the first row whose result is not finite.
-    fn scattered_block<T: Slot>(&self, params: &[f64], set: &DerivSet, out: &mut [T]) -> Option<usize> {
+    fn scattered_block<T: Slot>(
+        &self,
+        params: &[f64],
+        set: &DerivSet,
+        out: &mut [T],
+    ) -> Option<usize> {
         let nd = self.ndir;
         let npts = params.len() / nd;
         let per_point = set.outputs.len() * self.dim;
@@ -1479,10 +1499,8 @@ impl TensorSpline {
             return Ok(());
         }
         let per_u = grids[1].len() * grids[2].len() * set.outputs.len() * self.dim;
-        let work_per_u = per_u
-            * set.indices.len()
-            * (self.dirs[1].degree + 1)
-            * (self.dirs[2].degree + 1);
+        let work_per_u =
+            per_u * set.indices.len() * (self.dirs[1].degree + 1) * (self.dirs[2].degree + 1);
         let rows = (GRID_WORK / work_per_u).max(4 * rayon::current_num_threads());
         for (b, (u, o)) in grids[0]
             .chunks(rows)

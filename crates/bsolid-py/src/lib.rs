@@ -67,7 +67,11 @@ fn fill_new<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let what = format!(
         "the result ({} float64 values)",
-        shape.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(" x ")
+        shape
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join(" x ")
     );
     let bytes = bsolid_core::limits::check(param, &what, &shape, 8).map_err(value_error)?;
     let len: usize = shape.iter().product();
@@ -134,7 +138,10 @@ impl PyTensorSpline {
             .iter()
             .map(|k| {
                 k.as_ref()
-                    .map(|a| a.as_slice().map_err(|_| PyValueError::new_err("knots must be contiguous float64")))
+                    .map(|a| {
+                        a.as_slice()
+                            .map_err(|_| PyValueError::new_err("knots must be contiguous float64"))
+                    })
                     .transpose()
             })
             .collect::<PyResult<_>>()?;
