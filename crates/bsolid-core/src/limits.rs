@@ -68,12 +68,27 @@ pub fn bytes_of(counts: &[usize], item: usize) -> Option<usize> {
 /// assert!(e.to_string().starts_with("plot_points: the mesh would need"));
 /// ```
 pub fn check(param: &str, what: &str, counts: &[usize], item: usize) -> Result<usize> {
+    check_with(param, || what.to_string(), counts, item)
+}
+
+/// [`check`] with the description made only when the request is refused
+/// (for hot paths, where formatting it on every call would cost more than
+/// the check).
+///
+/// # Errors
+/// As [`check`].
+pub fn check_with(
+    param: &str,
+    what: impl FnOnce() -> String,
+    counts: &[usize],
+    item: usize,
+) -> Result<usize> {
     let limit = max_bytes();
     match bytes_of(counts, item) {
         Some(b) if b <= limit => Ok(b),
         b => Err(Error::TooLarge {
             param: param.to_string(),
-            what: what.to_string(),
+            what: what(),
             bytes: b.map_or(f64::INFINITY, |b| b as f64),
             limit,
         }),

@@ -65,15 +65,12 @@ fn fill_new<'py>(
     shape: Vec<usize>,
     fill: impl FnOnce(&mut [MaybeUninit<f64>]) -> bsolid_core::Result<()> + Send,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let what = format!(
-        "the result ({} float64 values)",
-        shape
-            .iter()
-            .map(|s| s.to_string())
-            .collect::<Vec<_>>()
-            .join(" x ")
-    );
-    let bytes = bsolid_core::limits::check(param, &what, &shape, 8).map_err(value_error)?;
+    // the description is formatted only when the request is refused
+    let what = || {
+        let dims: Vec<String> = shape.iter().map(|s| s.to_string()).collect();
+        format!("the result ({} float64 values)", dims.join(" x "))
+    };
+    let bytes = bsolid_core::limits::check_with(param, what, &shape, 8).map_err(value_error)?;
     let len: usize = shape.iter().product();
     let arr = if bytes <= SMALL_ARRAY {
         // SAFETY: a fresh C-contiguous float64 array; f64 needs no drop, and no
