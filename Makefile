@@ -7,7 +7,7 @@ export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 RUST_SRC := $(shell find crates -path crates/bsolid-core/fuzz -prune -o \( -name '*.rs' -o -name 'Cargo.toml' \) -print) Cargo.toml $(wildcard Cargo.lock)
 
-.PHONY: all demo test test-rust test-python test-fuzz fuzz fuzz-tool bench lint wheel clean
+.PHONY: all demo test test-rust test-python test-fuzz fuzz fuzz-tool bench lint wheel clean docs
 
 all: test
 
@@ -27,7 +27,23 @@ demo: $(VENV)/.built
 	$(VENV)/bin/bsolid paper --out out/paper
 	@echo "open out/paper/index.html for the gallery"
 
-test: test-rust test-python test-fuzz
+test: test-rust test-python test-fuzz docs
+
+# The documentation site (build/docs/html/index.html): Sphinx, with numpydoc
+# for the API reference, MyST for the chapters docs/*.md and sphinx-gallery
+# for examples/gallery, whose examples all run on every build (a failing one
+# fails it); warnings are errors. The docs extra of pyproject.toml goes into
+# the venv once (its own stamp), without rebuilding the extension.
+DOCS_OUT := build/docs
+
+$(VENV)/.docs: $(VENV)/.venv-ok pyproject.toml
+	$(PY) -c 'import tomllib; print("\n".join(tomllib.load(open("pyproject.toml", "rb"))["project"]["optional-dependencies"]["docs"]))' > $(VENV)/docs-requirements.txt
+	$(PY) -m pip install -q -r $(VENV)/docs-requirements.txt
+	touch $@
+
+docs: $(VENV)/.built $(VENV)/.docs
+	$(VENV)/bin/sphinx-build -W --keep-going -E -q -b html docs $(DOCS_OUT)/html
+	@echo "open $(DOCS_OUT)/html/index.html"
 
 # The core's tests on the kernels this CPU gets (AVX-512 or AVX2+FMA where it
 # has them), then the same build again with BSOLID_SIMD=baseline: the kernels'
