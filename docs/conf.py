@@ -70,3 +70,24 @@ html_theme_options = {
 }
 html_static_path = []
 html_show_sourcelink = False
+
+
+def _resolve_reexport(app, env, node, contnode):
+    """``bsolid.basis`` and the other names that ``bsolid`` re-exports link to
+    the module that defines and documents them (``bsolid.splines.basis``)."""
+    if node.get("refdomain") != "py":
+        return None
+    target = node.get("reftarget", "")
+    name = target.removeprefix("bsolid.")
+    if target == name or "." in name or name not in bsolid.__all__:
+        return None
+    module = getattr(getattr(bsolid, name), "__module__", "")
+    if not module.startswith("bsolid.") or module.split(".")[1].startswith("_"):
+        return None
+    node["reftarget"] = f"{module}.{name}"
+    domain = env.get_domain("py")
+    return domain.resolve_xref(env, node.get("refdoc"), app.builder, node["reftype"], node["reftarget"], node, contnode)
+
+
+def setup(app):
+    app.connect("missing-reference", _resolve_reexport)
