@@ -37,6 +37,7 @@ myst_heading_anchors = 3
 # API reference: autodoc reads the docstrings, numpydoc formats them.
 autodoc_default_options = {"members": True, "member-order": "bysource"}
 autodoc_typehints = "none"
+autodoc_preserve_defaults = True  # angle=2 * math.pi, not 6.283185307179586
 autosummary_generate = False
 numpydoc_show_class_members = False
 numpydoc_validation_checks = set()
@@ -65,6 +66,9 @@ html_theme = "pydata_sphinx_theme"
 html_title = f"bsolid {release}"
 html_theme_options = {
     "navigation_depth": 2,
+    "header_links_before_dropdown": 4,
+    "navbar_align": "left",
+    "navbar_persistent": ["search-button"],
     "show_toc_level": 2,
     "secondary_sidebar_items": ["page-toc"],
 }

@@ -8,6 +8,8 @@ low middle weight pulls the solid away from the central points. In[41]: with
 its lattice, PlotPoints {30, 10, 10}; In[42]: alone, Boxed -> False.
 """
 
+# sphinx_gallery_thumbnail_number = 2
+
 import numpy as np
 
 from bsolid import BSplineSolid, plot

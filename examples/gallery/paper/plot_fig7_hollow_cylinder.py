@@ -9,6 +9,8 @@ is an exact hollow cylinder (radii 1 and 2, height 2): first as given (knots
 then both. The last is what ``bsolid.shapes.cylinder`` builds.
 """
 
+# sphinx_gallery_thumbnail_number = 4
+
 import numpy as np
 
 from bsolid import BSplineSolid, plot

@@ -7,6 +7,8 @@ radius 1) with its control lattice, and the torus cut open to show that it is
 solid. ``bsolid.shapes.torus`` builds it from exact rational arcs.
 """
 
+# sphinx_gallery_thumbnail_number = 2
+
 from bsolid import plot, shapes
 
 # %%
