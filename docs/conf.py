@@ -73,6 +73,8 @@ html_theme_options = {
     "secondary_sidebar_items": ["page-toc"],
 }
 html_static_path = []
+# The chapters (top-level pages) have no section navigation: their wide tables get the room.
+html_sidebars = {"*": []}
 html_show_sourcelink = False
 
 
