@@ -104,3 +104,4 @@ lint: $(VENV)/.built
 
 clean:
 	rm -rf $(VENV) target python/bsolid/*.so
+	rm -rf $(DOCS_OUT) docs/gallery
