@@ -29,6 +29,8 @@ templates_path = []
 # docs/file-format.md shows the JSON format with "..." for the elided arrays:
 # Pygments then highlights it in relaxed mode, which is what we want.
 suppress_warnings = ["misc.highlighting_failure"]
+# A reference to something the site does not document is an error too.
+nitpicky = True
 
 # Markdown chapters (docs/*.md): MyST, with dollar math and GitHub-style tables.
 myst_enable_extensions = ["dollarmath", "deflist"]
