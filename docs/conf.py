@@ -24,7 +24,7 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "_ext", "**/README.txt", "conftest.py"]
+exclude_patterns = ["_build", "_ext", "**/README.txt"]
 templates_path = []
 # docs/file-format.md shows the JSON format with "..." for the elided arrays:
 # Pygments then highlights it in relaxed mode, which is what we want.
