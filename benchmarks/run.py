@@ -270,14 +270,12 @@ def run(quick=False, only_bsolid=False):
         add(case, "scipy NdBSpline", median_time(lambda: f(xd), repeat=3))
 
     # (C) knot insertion, 10 per direction
-    new = rng.uniform(0.05, 0.95, 10)
+    # sorted, as a user passes them (unsorted knots double splipy's time)
+    new = np.sort(rng.uniform(0.05, 0.95, 10))
     case = f"C insert 10 knots per direction, {s.shape[0]}^3 cubic NURBS"
 
     def ins():
-        r = s
-        for d in "uvw":
-            r = r.refine(d, new)
-        return r
+        return s.refine(u=new, v=new, w=new)
 
     r = ins()
     add(case, "bsolid", median_time(ins))

@@ -55,7 +55,7 @@ def results() -> dict[str, np.ndarray]:
         out[f"{name} jacobians"] = s.jacobian(pts)
         out[f"{name} grid"] = s.evaluate_grid(g, g, g)
         out[f"{name} grid d/dv"] = s.evaluate_grid(g, g, g, deriv=(0, 1, 0))
-        r = s.refine("u", [0.3, 0.61]).insert_knot("w", 0.45)
+        r = s.refine(u=[0.3, 0.61]).insert_knot(w=0.45)
         out[f"{name} refined"] = r.evaluate(pts[:500])
     out["readme"] = paper.nurbs_example().evaluate([README_POINT])
     out["readme d/du"] = paper.nurbs_example().derivative([README_POINT], deriv=(1, 0, 0))

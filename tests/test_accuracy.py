@@ -107,7 +107,7 @@ def test_elevation_keeps_the_geometry_exactly(curve, times):
     for degrees 0 to 12 and knots clustered down to 1e-12 of the domain."""
     p, knots, cp = curve
     c = bsolid.BSplineCurve(cp, degree=p, knots=knots)
-    e = c.elevate_degree(times=times)
+    e = c.elevate_degree(times)
     assert e.degree == p + times
     err = net_error(p, knots, cp, e.degree, np.asarray(e.knots).tolist(), np.asarray(e.control_points))
     assert err <= ELEVATION_TOL, err
@@ -128,7 +128,7 @@ def test_elevation_cases_of_the_audit(p, gap):
     knots = [0.0] * (p + 1) + interior + [1.0] * (p + 1)
     n = len(knots) - p - 1
     cp = np.random.default_rng(17).uniform(-1, 1, size=(n, 2))
-    e = bsolid.BSplineCurve(cp, degree=p, knots=knots).elevate_degree(times=1)
+    e = bsolid.BSplineCurve(cp, degree=p, knots=knots).elevate_degree(1)
     err = net_error(p, knots, cp, p + 1, np.asarray(e.knots).tolist(), np.asarray(e.control_points))
     assert err <= ELEVATION_TOL, err
 
@@ -148,7 +148,7 @@ def test_elevation_of_a_solid_keeps_the_geometry():
     x = rng.uniform(0, 1, size=(400, 3))
     ref = s.evaluate(x)
     for d in range(3):
-        e = s.elevate_degree(d, 1)
+        e = s.elevate_degree(**{"uvw"[d]: 1})
         err = np.abs(e.evaluate(x) - ref).max()
         assert err <= 1e-14, (d, err)
 
@@ -160,7 +160,7 @@ def test_elevation_matrix_is_convex():
     p = 5
     knots = [0.0] * 6 + [0.3, 0.3 + 1e-10, 0.3 + 2e-10, 0.8] + [1.0] * 6
     n = len(knots) - p - 1
-    e = bsolid.BSplineCurve(np.eye(n), degree=p, knots=knots).elevate_degree(times=1)
+    e = bsolid.BSplineCurve(np.eye(n), degree=p, knots=knots).elevate_degree(1)
     m = np.asarray(e.control_points)
     assert (m >= 0).all()
     np.testing.assert_allclose(m.sum(axis=1), 1.0, rtol=0, atol=8 * EPS)

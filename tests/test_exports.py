@@ -13,7 +13,7 @@ meshio = pytest.importorskip("meshio")
 def test_volume_mesh_export(tmp_path, ext):
     s = shapes.cylinder()
     path = tmp_path / f"c.{ext}"
-    io.export_mesh(s, path, plot_points=(3, 65, 3))
+    io.export_mesh(path, s, plot_points=(3, 65, 3))
     m = meshio.read(path)
     hexes = m.cells_dict["hexahedron"]
     assert len(hexes) == 2 * 64 * 2
@@ -31,7 +31,7 @@ def test_volume_mesh_export(tmp_path, ext):
 def test_boundary_exports(tmp_path, ext):
     s = shapes.torus()
     path = tmp_path / f"t.{ext}"
-    io.export_mesh(s, path)
+    io.export_mesh(path, s)
     m = meshio.read(path)
     tri = m.cells_dict["triangle"]
     ref = s.mesh()
@@ -49,7 +49,7 @@ def test_boundary_exports(tmp_path, ext):
 def test_glb_with_colours(tmp_path):
     trimesh = pytest.importorskip("trimesh")
     path = tmp_path / "h.glb"
-    io.export_mesh(shapes.sphere(), path, color="red")
+    io.export_mesh(path, shapes.sphere(), color="red")
     scene = trimesh.load(path)
     mesh = list(scene.geometry.values())[0] if hasattr(scene, "geometry") else scene
     assert len(mesh.faces) == len(shapes.sphere().mesh().boundary(triangles=True))
@@ -59,9 +59,9 @@ def test_glb_with_colours(tmp_path):
 
 def test_bad_export(tmp_path):
     with pytest.raises(ValueError, match=r"path must end in \.vtu, \.vtk"):
-        io.export_mesh(shapes.box(), tmp_path / "x.dxf")
+        io.export_mesh(tmp_path / "x.dxf", shapes.box())
     with pytest.raises(TypeError, match="export_mesh needs a solid"):
-        io.export_mesh(paper.curve_2d(), tmp_path / "x.stl")
+        io.export_mesh(tmp_path / "x.stl", paper.curve_2d())
 
 
 def test_an_open_solid_boundary_warns_and_the_cli_exits_1(tmp_path, monkeypatch):
@@ -84,7 +84,7 @@ def test_an_open_solid_boundary_warns_and_the_cli_exits_1(tmp_path, monkeypatch)
 
     monkeypatch.setattr(HexMesh, "boundary", lossy)
     with pytest.warns(io.ExportWarning, match="not a closed surface"):
-        io.export_mesh(m, tmp_path / "a.stl")
+        io.export_mesh(tmp_path / "a.stl", m)
     path = tmp_path / "box.json"
     bsolid.save(path, s)
     assert cli.main(["export", str(path), "-o", str(tmp_path / "b.stl")]) == 1
@@ -96,5 +96,5 @@ def test_an_empty_export_is_refused(tmp_path):
 
     empty = QuadMesh(np.zeros((0, 3)), np.zeros((0, 4), dtype=np.int64))
     with pytest.raises(ValueError, match="nothing to write"):
-        bsolid.io.export_mesh(empty, tmp_path / "e.stl")
+        bsolid.io.export_mesh(tmp_path / "e.stl", empty)
     assert not (tmp_path / "e.stl").exists()

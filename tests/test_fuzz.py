@@ -104,16 +104,22 @@ def test_operations_on_arbitrary_arguments_never_panic(cls, n, degree, closed_, 
         closed_ = False
     cp = np.random.default_rng(n).normal(size=(n,) * nd + (3,))
     s = cls(cp, degree=degree, weights=np.full((n,) * nd, 2.0), closed=closed_)
-    direction = data.draw(st.sampled_from([0, 1, 2, -1, 5, "u", "v", "w", "x", None, 1.5]))
+    direction = data.draw(st.sampled_from(["u", "v", "w", "x", None]))
     value = data.draw(floats)
     times = data.draw(st.integers(-2, 5))
+    kw = lambda x: {} if direction is None else {direction: x}
     calls = [
-        lambda: s.insert_knot(direction, value, times),
-        lambda: s.refine(direction, [value, value]),
-        lambda: s.elevate_degree(direction, times),
-        lambda: s.split(direction, value),
-        lambda: s.reverse(direction),
-        lambda: s.iso(direction, value),
+        lambda: s.insert_knot(**kw(value), times=times),
+        lambda: s.insert_knot(value, times),
+        lambda: s.refine(**kw([value, value])),
+        lambda: s.refine([value, value]),
+        lambda: s.elevate_degree(**kw(times)),
+        lambda: s.elevate_degree(times),
+        lambda: s.split(**kw(value)),
+        lambda: s.split(value),
+        lambda: s.reverse(**kw(True)),
+        lambda: s.iso(**kw(value)),
+        lambda: s.restrict(**kw((value, value + 0.5))),
         lambda: s.clamped(),
         lambda: s.translate([value] * 3),
         lambda: s.rotate(value),

@@ -18,7 +18,7 @@ import signal, time
 import numpy as np, bsolid
 from bsolid import shapes
 # degree 8 in every direction: the general kernels, about 1e-5 s a point here
-s = shapes.box().elevate_degree(0, 7).elevate_degree(1, 7).elevate_degree(2, 7)
+s = shapes.box().elevate_degree(u=7, v=7, w=7)
 {setup}
 signal.signal(signal.SIGALRM, lambda *a: signal.raise_signal(signal.SIGINT))
 signal.setitimer(signal.ITIMER_REAL, 1.0)
@@ -43,7 +43,7 @@ CASES = {
     ),
     # a rational solid of degree (7, 8, 8): a second derivative on 300^3 points takes minutes
     "evaluate_grid": (
-        "s = shapes.torus().elevate_degree(0, 6).elevate_degree(1, 6).elevate_degree(2, 6); g = np.linspace(0, 1, 300)",
+        "s = shapes.torus().elevate_degree(u=6, v=6, w=6); g = np.linspace(0, 1, 300)",
         "s.evaluate_grid(g, g, g, deriv=(2, 2, 2))",
     ),
 }

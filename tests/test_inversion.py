@@ -53,14 +53,14 @@ def _angles(rng, n, lo=0.0, hi=2 * math.pi):
     return np.concatenate([[lo, hi, (lo + hi) / 2], rng.uniform(lo, hi, n - 3)])
 
 
-TORI = [dict(), dict(major_radius=5.0, minor_radius=0.3), dict(angle=1.5 * math.pi / 2), dict(center=(1.0, -2.0, 0.5))]
+TORI = [dict(), dict(radius=5.0, tube_radius=0.3), dict(angle=1.5 * math.pi / 2), dict(center=(1.0, -2.0, 0.5))]
 
 
 @pytest.mark.parametrize("kw", TORI, ids=lambda kw: ",".join(f"{k}={v:.3g}" if isinstance(v, float) else k for k, v in kw.items()) or "default")
 @pytest.mark.parametrize("delta", DELTAS)
 def test_torus_near_its_centre_circle(kw, delta):
     t = shapes.torus(**kw)
-    major = kw.get("major_radius", 2.0)
+    major = kw.get("radius", 2.0)
     turn = kw.get("angle", 2 * math.pi)
     rng = np.random.default_rng(int(1 / delta) % 2**32)
     a = _angles(rng, 24 * SCALE)  # around the tube
@@ -122,7 +122,7 @@ def test_solid_cylinder_near_its_axis(angle, delta):
 
 @pytest.fixture(scope="module")
 def helix():
-    return shapes.helix(tolerance=1e-3)[0]
+    return shapes.helix(tolerance=1e-3)
 
 
 @pytest.mark.parametrize("delta", DELTAS)
@@ -138,7 +138,7 @@ def test_solid_helix_near_its_centre_line(helix, delta):
 def test_random_interior_points_of_the_exact_shapes(kind, log_u, v, w, seed):
     """Random parameters, u log-uniform down to 1e-14 (the collapsed face u = 0
     of each shape), v and w anywhere (the poles of the ball at v = 0, 1)."""
-    solid = [shapes.torus(), shapes.sphere(), shapes.cylinder(inner_radius=0.0), shapes.torus(major_radius=3, minor_radius=2.5, inner_minor_radius=0.5)][kind]
+    solid = [shapes.torus(), shapes.sphere(), shapes.cylinder(inner_radius=0.0), shapes.torus(radius=3, tube_radius=2.5, inner_tube_radius=0.5)][kind]
     rng = np.random.default_rng(seed)
     uvw = np.array([[10.0**log_u, v, w], [rng.uniform(), v, w], [rng.uniform(), 10.0 ** rng.uniform(-14, 0), w], [rng.uniform(), 1 - 10.0 ** rng.uniform(-14, -1), w]])
     _check(solid, solid.evaluate(uvw), f"shape {kind} at {uvw.tolist()}")
@@ -148,11 +148,11 @@ BULK = {
     "torus": lambda: shapes.torus(),
     "ball": lambda: shapes.sphere(),
     "solid cylinder": lambda: shapes.cylinder(inner_radius=0.0),
-    "hollow torus": lambda: shapes.torus(major_radius=3, minor_radius=2.5, inner_minor_radius=0.5),
+    "hollow torus": lambda: shapes.torus(radius=3, tube_radius=2.5, inner_tube_radius=0.5),
     "torus sector, moved": lambda: shapes.torus(angle=2.0, center=(1.0, -2.0, 0.5)),
-    "shell": lambda: shapes.sphere(3.0, 0.4),
+    "shell": lambda: shapes.sphere(3.0, inner_radius=0.4),
     "ball, moved": lambda: shapes.sphere(center=(1, 2, -3)),
-    "helix": lambda: shapes.helix(tolerance=1e-3)[0],
+    "helix": lambda: shapes.helix(tolerance=1e-3),
 }
 
 
@@ -190,7 +190,7 @@ def test_invert_reports_finite_distances_for_any_finite_point(point):
 
 
 def test_points_outside_reach_the_closest_boundary_point():
-    t = shapes.torus(major_radius=2, minor_radius=1)
+    t = shapes.torus(radius=2, tube_radius=1)
     params, ok, dist = t.invert([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 0.0, 5.0]])
     assert not ok.any()
     # closest points: the inner equator (1 away), the outer equator (1 away), the top circle

@@ -56,7 +56,9 @@ def test_model_with_several_splines(tmp_path):
     bsolid.save(path, {"torus": shapes.torus(), "box": shapes.box(), "curve": bsolid.BSplineCurve([[0, 0], [1, 1]])}, metadata={"author": "me"})
     entries = bsolid.load_model(path)
     assert [e.name for e in entries] == ["torus", "box", "curve"]
-    assert len(bsolid.load(path)) == 3
+    with pytest.raises(bsolid.FileFormatError, match=r"m\.json: holds 3 splines, load\(\) reads a file of one; load_model\(path\) reads them all"):
+        bsolid.load(path)
+    assert [type(s).__name__ for s in entries.splines] == ["BSplineSolid", "BSplineSolid", "BSplineCurve"]
     doc = json.loads(path.read_text())
     assert doc["format"] == "bsolid" and doc["version"] == 1 and doc["metadata"] == {"author": "me"}
 
@@ -175,7 +177,7 @@ def test_absurd_sizes_are_refused(tmp_path, monkeypatch):
 def _refined_nurbs():
     # the torus is rational; refinement computes a new homogeneous net (w P, w)
     # from which the object evaluates, and derives the control points from it
-    return shapes.torus().refine("u", [0.1, 0.37, 0.55]).refine("v", [0.3, 0.71])
+    return shapes.torus().refine(u=[0.1, 0.37, 0.55], v=[0.3, 0.71])
 
 
 def _params(s, n=500):

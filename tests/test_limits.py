@@ -32,20 +32,20 @@ CASES = [
     ("mesh-per-span-1e9", "shapes.torus().mesh(per_span=10**9)", "ValueError", "per_span"),
     ("helix-1e9-turns", "shapes.helix(turns=1e9)", "ValueError", "turns: the helix"),
     ("clamped-uniform-1e12", "knots.clamped_uniform(10**12, 1)", "ValueError", "n: the knot vector"),
-    ("refined-box-1500-knots", "k = np.linspace(0.001, 0.999, 1500); s = shapes.box().refine(0, k).refine(1, k).refine(2, k); s.mesh()", "ValueError", "-direction: the new control net"),
+    ("refined-box-1500-knots", "k = np.linspace(0.001, 0.999, 1500); s = shapes.box().refine(u=k, v=k, w=k); s.mesh()", "ValueError", "-direction: the new control net"),
     ("quadrature-1e6", "shapes.torus().quadrature(10**6)", "ValueError", "points_per_span: the quadrature rule would need"),
     ("quadrature-gauss-points", "shapes.torus().quadrature([5000, 1, 1])", "ValueError", "points_per_span must be at most 1024"),
     ("validity-samples-1e6", "shapes.torus().validity_report(samples=10**6)", "ValueError", "samples: the det J samples would need"),
     ("plot-points-2**70", "shapes.box().mesh(plot_points=2**70)", "ValueError", "plot_points must be an integer in"),
     ("plot-points-negative", "shapes.box().mesh(plot_points=-3)", "ValueError", "plot_points must be an integer of at least 0"),
     ("degree-above-64", "bsolid.BSplineCurve(np.zeros((70, 2)), degree=65)", "ValueError", "degree must be at most 64"),
-    ("elevate-above-64", "bsolid.BSplineCurve(np.zeros((61, 2)), degree=60).elevate_degree(times=5)", "ValueError", "degree must be at most 64"),
+    ("elevate-above-64", "bsolid.BSplineCurve(np.zeros((61, 2)), degree=60).elevate_degree(5)", "ValueError", "degree must be at most 64"),
     # below a raised limit the allocation fails: a MemoryError, not an abort
     ("memory-error-below-the-limit", "bsolid.set_limits(max_bytes=1 << 40); bsolid.BSplineCurve([[0.0], [1.0]]).evaluate(np.zeros(10**9))", "MemoryError", ""),
     ("memory-error-in-meshing", "shapes.torus().mesh(plot_points=300)", "MemoryError", "out of memory"),
     ("memory-error-in-sampling", "bsolid.BSplineCurve([[0.0], [1.0]]).sample(plot_points=10**9)", "MemoryError", "out of memory"),
-    ("memory-error-in-a-long-refinement", "shapes.torus().refine(0, np.linspace(0.01, 0.99, 10**6))", "MemoryError", "out of memory"),
-    ("memory-error-in-refinement", "bsolid.set_limits(max_bytes=1 << 40); k = np.linspace(0.001, 0.999, 1500); shapes.box().refine(0, k).refine(1, k).refine(2, k)", "MemoryError", "out of memory"),
+    ("memory-error-in-a-long-refinement", "shapes.torus().refine(u=np.linspace(0.01, 0.99, 10**6))", "MemoryError", "out of memory"),
+    ("memory-error-in-refinement", "bsolid.set_limits(max_bytes=1 << 40); k = np.linspace(0.001, 0.999, 1500); shapes.box().refine(u=k, v=k, w=k)", "MemoryError", "out of memory"),
 ]
 
 

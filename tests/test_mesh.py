@@ -67,7 +67,7 @@ def test_make_mesh_counts_and_boundary_edges():
 @pytest.mark.parametrize(
     "make",
     [shapes.box, shapes.cylinder, lambda: shapes.cylinder(inner_radius=0), shapes.torus, shapes.sphere,
-     lambda: shapes.sphere(inner_radius=0.4), lambda: shapes.cylinder().clamped(), lambda: shapes.helix(tolerance=1e-2)[0]],
+     lambda: shapes.sphere(inner_radius=0.4), lambda: shapes.cylinder().clamped(), lambda: shapes.helix(tolerance=1e-2)],
     ids=["box", "hollow-cylinder", "solid-cylinder", "torus", "ball", "shell", "clamped-cylinder", "helix"],
 )
 def test_closed_solids_have_watertight_outward_boundaries(make):
@@ -193,7 +193,7 @@ def test_slender_box_exports_a_closed_stl(tmp_path):
     from bsolid import io
 
     path = tmp_path / "slender.stl"
-    io.export_mesh(shapes.box(size=(1e6, 1e-5, 1e-5)), path)
+    io.export_mesh(path, shapes.box(size=(1e6, 1e-5, 1e-5)))
     tri = meshio.read(path).cells_dict["triangle"]
     assert len(tri) == 12
 
@@ -224,7 +224,7 @@ def test_folded_solid_exports_its_boundary(tmp_path):
     from bsolid import io
 
     path = tmp_path / "fe.stl"
-    io.export_mesh(paper.first_example(), path, plot_points=(5, 5, 5))
+    io.export_mesh(path, paper.first_example(), plot_points=(5, 5, 5))
     assert len(meshio.read(path).cells_dict["triangle"]) == 2 * 2 * 3 * 16
 
 
@@ -233,7 +233,7 @@ def test_folded_solid_exports_its_boundary(tmp_path):
     [
         lambda: shapes.cylinder(radius=1e3, inner_radius=5e2, height=1e-7),  # a thin disc
         lambda: shapes.cylinder(radius=1e-3, inner_radius=0, height=1e4),  # a needle with a collapsed axis
-        lambda: shapes.torus(major_radius=1e3, minor_radius=1e-6),
+        lambda: shapes.torus(radius=1e3, tube_radius=1e-6),
         lambda: shapes.sphere(radius=1e-4, center=(1e6, 0, 0)),  # a small ball far out, collapsed poles and centre
         lambda: shapes.sphere(radius=1e-4, inner_radius=5e-5, center=(0, 1e6, 0)),
         lambda: shapes.cylinder(radius=1e-4, inner_radius=5e-5, height=1e-4).clamped(),  # a clamped seam
@@ -258,7 +258,7 @@ def test_scaled_closed_solids_have_closed_outward_boundaries(make):
 @pytest.mark.parametrize(
     "make",
     [shapes.cylinder, shapes.torus, shapes.sphere, lambda: shapes.sphere(inner_radius=0.4), lambda: shapes.cylinder(inner_radius=0),
-     lambda: shapes.cylinder().clamped(), lambda: shapes.torus().clamped(), lambda: shapes.helix(tolerance=1e-2)[0]],
+     lambda: shapes.cylinder().clamped(), lambda: shapes.torus().clamped(), lambda: shapes.helix(tolerance=1e-2)],
     ids=["hollow-cylinder", "torus", "ball", "shell", "solid-cylinder", "clamped-cylinder", "clamped-torus", "helix"],
 )
 def test_closed_solids_boundary_is_consistently_oriented(make):

@@ -16,10 +16,10 @@ from bsolid import shapes
 def _results():
     t = shapes.torus()
     return [
-        t.refine(0, [0.3, 0.7]).elevate_degree(1, 1),
-        t.insert_knot(2, 0.4, 2),
-        shapes.sphere().elevate_degree(0, 2),
-        bsolid.BSplineCurve([[0, 0], [1, 2], [3, 1], [4, 0]], weights=[1, 0.3, 2, 1]).refine(values=[0.1, 0.2, 0.9]),
+        t.refine(u=[0.3, 0.7]).elevate_degree(v=1),
+        t.insert_knot(w=0.4, times=2),
+        shapes.sphere().elevate_degree(u=2),
+        bsolid.BSplineCurve([[0, 0], [1, 2], [3, 1], [4, 0]], weights=[1, 0.3, 2, 1]).refine([0.1, 0.2, 0.9]),
     ]
 
 
@@ -53,7 +53,7 @@ def test_a_spline_from_control_points_pickles_its_points():
     (lambda st: st["knots"][0].reverse(), "knot"),
 ])
 def test_a_bad_net_is_refused(change, message):
-    s = shapes.torus().refine(0, [0.5])
+    s = shapes.torus().refine(u=[0.5])
     st = s._net_state()
     st["net"] = np.array(st["net"])
     change(st)

@@ -74,8 +74,16 @@ def test_basis_plots(tmp_path):
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
     assert buf.tell() > 5000
-    img = _png(plot.plot_tensor_basis(2, paper.BASIS_KNOTS, 2), tmp_path)
+    fig3 = plot.plot_tensor_basis(2, paper.BASIS_KNOTS, 2)
+    assert type(fig3) is type(fig)  # the same kind of object: a matplotlib Figure
+    fig3.savefig(tmp_path / "t.png")
+    img = mpimg.imread(tmp_path / "t.png")[..., :3]
     assert (img.min(axis=-1) < 0.9).mean() > 0.1
+    # several indices: one curve each, the values of bsolid.basis with an index array
+    many = plot.plot_basis(2, paper.BASIS_KNOTS, range(5))
+    lines = many.axes[0].get_lines()
+    assert len(lines) == 5
+    np.testing.assert_array_equal(np.array([ln.get_ydata() for ln in lines]), bsolid.basis(2, paper.BASIS_KNOTS, range(5), lines[0].get_xdata()))
 
 
 def test_paper_figures_and_gallery(tmp_path):
@@ -124,11 +132,12 @@ def test_failed_save_leaves_the_old_file(tmp_path, monkeypatch):
     def boom(*a, **k):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(scene, "figure", boom)
+    monkeypatch.setattr(plot.Scene, "figure", boom)
     with pytest.raises(RuntimeError):
         scene.save(path)
     assert path.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.png"]
+    monkeypatch.undo()
     plot.Scene().add(shapes.box()).save(path)
     assert path.read_bytes()[:4] == b"\x89PNG"
     assert (path.stat().st_mode & 0o777) == (0o666 & ~_umask())

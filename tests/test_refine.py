@@ -31,7 +31,7 @@ def test_insert_knot_keeps_geometry(s, seed, data):
     value = min(max(value, lo), hi)
     times = data.draw(st.integers(1, max(1, deg)))
     try:
-        r = s.insert_knot(d, value, times)
+        r = s.insert_knot(**{"uvw"[d]: value}, times=times)
     except ValueError as exc:
         assert "multiplicity" in str(exc) or "exceeds" in str(exc)
         return
@@ -48,7 +48,7 @@ def test_refine_many_knots_keeps_geometry(s, seed, data):
     lo, hi = (s.domain if s._NDIR == 1 else s.domain[d])
     rng = np.random.default_rng(seed)
     values = rng.uniform(lo, hi, data.draw(st.integers(0, 6)))
-    r = s.refine(d, values)
+    r = s.refine(**{"uvw"[d]: values})
     assert r.shape[d] == s.shape[d] + len(values)
     _same(r, s, random_params(s, 60, seed), s)
 
@@ -60,9 +60,9 @@ def test_elevate_degree_keeps_geometry(s, seed, data):
     deg = lambda z: z.degree if z._NDIR == 1 else z.degree[d]
     if deg(s) == 0 and s.shape[d] > 1:
         with pytest.raises(ValueError, match="piecewise-constant spline is discontinuous"):
-            s.elevate_degree(d, times)
+            s.elevate_degree(**{"uvw"[d]: times})
         return
-    r = s.elevate_degree(d, times)
+    r = s.elevate_degree(**{"uvw"[d]: times})
     assert deg(r) == deg(s) + times
     assert r.closed == s.closed
     _same(r, s, random_params(s, 60, seed), s)
@@ -80,7 +80,7 @@ def test_split_parts_reproduce_the_halves(s, seed, data):
     d = data.draw(st.integers(0, s._NDIR - 1))
     lo, hi = (s.domain if s._NDIR == 1 else s.domain[d])
     v = lo + (hi - lo) * data.draw(st.floats(0.05, 0.95))
-    a, b = s.split(d, v)
+    a, b = s.split(**{"uvw"[d]: v})
     x = random_params(s, 80, seed)
     left, right = x[x[:, d] <= v], x[x[:, d] >= v]
     _same(a, s, left, s)
@@ -89,7 +89,7 @@ def test_split_parts_reproduce_the_halves(s, seed, data):
     w = lo + (v - lo) / 2
     bounds = [None] * s._NDIR
     bounds[d] = (w, v)
-    r = s.restrict(bounds if s._NDIR > 1 else bounds[0])
+    r = s.restrict(**{"uvw"[k]: b for k, b in enumerate(bounds) if b is not None})
     mid = x[(x[:, d] >= w) & (x[:, d] <= v)]
     _same(r, s, mid, s)
 
@@ -98,7 +98,7 @@ def test_split_parts_reproduce_the_halves(s, seed, data):
 def test_reverse_and_swap(s, seed, data):
     d = data.draw(st.integers(0, s._NDIR - 1))
     lo, hi = (s.domain if s._NDIR == 1 else s.domain[d])
-    r = s.reverse(d)
+    r = s.reverse(**{"uvw"[d]: True})
     x = random_params(s, 50, seed)
     y = x.copy()
     y[:, d] = (lo + hi) - x[:, d]
@@ -155,7 +155,7 @@ def test_boundary_faces_and_iso_agree_with_the_solid(s, seed):
         assert f.closed == tuple(s.closed[e] for e in others)
     d = int(rng.integers(0, 3))
     v = float(rng.uniform(*s.domain[d]))
-    iso = s.iso(d, v)
+    iso = s.iso(**{"uvw"[d]: v})
     others = [e for e in range(3) if e != d]
     a = np.stack([rng.uniform(*s.domain[e], 30) for e in others], axis=-1)
     np.testing.assert_allclose(iso.evaluate(a), s.evaluate(np.insert(a, d, v, axis=1)), rtol=0, atol=TOL * scale(s))
@@ -178,26 +178,72 @@ def test_surface_boundary_order():
 @pytest.mark.parametrize(
     "call, exc, match",
     [
-        (lambda s: s.insert_knot("x", 0.5), ValueError, r"direction must be one of \['u', 'v', 'w'\]"),
-        (lambda s: s.insert_knot(3, 0.5), ValueError, r"direction must be one of \[\"u\", \"v\", \"w\"\] \(0 to 2\), got 3"),
-        (lambda s: s.insert_knot("u", 1.5), ValueError, r"u = 1.5 at values\[0\] is outside the u-direction domain \[0, 1\]"),
-        (lambda s: s.insert_knot("u", np.nan), ValueError, r"values must be finite"),
-        (lambda s: s.insert_knot("u", 0.5, times=-1), ValueError, r"times must be a non-negative integer, got -1"),
-        (lambda s: s.insert_knot("u", 0.5, times=2), ValueError, r"times too large: u-direction knot 0.5 has multiplicity 1; inserting it 2 more time\(s\) exceeds the limit of 2 for degree 2"),
-        (lambda s: s.insert_knot("u", 0.0), ValueError, r"exceeds the end limit of 3"),
-        (lambda s: s.elevate_degree("v", -1), ValueError, r"times must be an integer in \[0, 32\], got -1"),
-        (lambda s: s.split("w", 1.0), ValueError, r"value must lie strictly inside the w-direction domain \(0, 1\), got 1"),
-        (lambda s: s.restrict([(0.5, 0.2), None, None]), ValueError, r"u-direction bounds must satisfy 0 <= lo < hi <= 1, got \(0.5, 0.2\)"),
-        (lambda s: s.restrict([None, None]), ValueError, r"domain must have one \(lo, hi\) or None per direction \(3\), got 2"),
-        (lambda s: s.iso("v", 2.0), ValueError, r"v = 2 at value is outside the v-direction domain"),
+        (lambda s: s.insert_knot(x=0.5), TypeError, r"unexpected keyword argument 'x'"),
+        (lambda s: s.insert_knot(0.5), TypeError, r"insert_knot\(\) of a BSplineSolid takes the direction as a keyword, e\.g\. insert_knot\(u=\.\.\.\); got a positional value 0\.5"),
+        (lambda s: s.insert_knot(), TypeError, r"insert_knot\(\) needs one of u=, v=, w="),
+        (lambda s: s.insert_knot(u=[0.2, 0.3]), TypeError, r"u must be one number, got shape \(2,\); use refine\(\) for several"),
+        (lambda s: s.insert_knot(u=1.5), ValueError, r"u = 1.5 at values\[0\] is outside the u-direction domain \[0, 1\]"),
+        (lambda s: s.insert_knot(u=np.nan), ValueError, r"values must be finite"),
+        (lambda s: s.insert_knot(u=0.5, times=-1), ValueError, r"times must be a non-negative integer, got -1"),
+        (lambda s: s.insert_knot(u=0.5, times=2), ValueError, r"times too large: u-direction knot 0.5 has multiplicity 1; inserting it 2 more time\(s\) exceeds the limit of 2 for degree 2"),
+        (lambda s: s.insert_knot(u=0.0), ValueError, r"exceeds the end limit of 3"),
+        (lambda s: s.elevate_degree(v=-1), ValueError, r"times must be an integer in \[0, 32\], got -1"),
+        (lambda s: s.elevate_degree(), TypeError, r"elevate_degree\(\) needs one of u=, v=, w="),
+        (lambda s: s.split(w=1.0), ValueError, r"value must lie strictly inside the w-direction domain \(0, 1\), got 1"),
+        (lambda s: s.split(u=0.3, w=0.5), TypeError, r"split\(\) takes one direction at a time, got u=, w="),
+        (lambda s: s.restrict(u=(0.5, 0.2)), ValueError, r"u-direction bounds must satisfy 0 <= lo < hi <= 1, got \(0.5, 0.2\)"),
+        (lambda s: s.restrict(u=(0.1, 0.2, 0.3)), ValueError, r"u must be a \(lo, hi\) pair, got shape \(3,\)"),
+        (lambda s: s.iso(v=2.0), ValueError, r"v = 2 at value is outside the v-direction domain"),
+        (lambda s: s.iso(u=0.5, v=0.5), TypeError, r"iso\(\) takes one direction at a time"),
+        (lambda s: s.reverse(), TypeError, r"reverse\(\) needs one of u=, v=, w="),
         (lambda s: s.translate([1, 2]), ValueError, r"vector must have 3 components, got shape \(2,\)"),
         (lambda s: s.rotate(1.0, axis=(0, 0, 0)), ValueError, r"axis must be a non-zero vector"),
         (lambda s: s.transform(np.ones((4, 4))), ValueError, r"matrix must be affine: its last row must be \(0, \.\.\., 0, 1\)"),
         (lambda s: s.transform(np.eye(2)), ValueError, r"matrix must be 3 x 3 or 4 x 4 for points of dimension 3, got 2 x 2"),
-        (lambda s: s.insert_knot(None, 0.5), TypeError, r"direction is required for a BSplineSolid"),
     ],
 )
 def test_bad_input(call, exc, match):
     s = bsolid.BSplineSolid(np.random.default_rng(0).normal(size=(4, 4, 4, 3)), degree=2)
     with pytest.raises(exc, match=match):
         call(s)
+
+
+def _curve():
+    return bsolid.BSplineCurve(np.random.default_rng(1).normal(size=(6, 3)), degree=3, weights=[1, 2, 0.5, 1, 3, 1])
+
+
+def test_a_curve_takes_the_value_alone():
+    c = _curve()
+    t = np.linspace(0, 1, 41)
+    # 0.1's "u=" form is the same call
+    assert c.insert_knot(0.5) == c.insert_knot(u=0.5)
+    assert c.insert_knot(0.5, 2).knots.tolist() == c.insert_knot(u=0.5, times=2).knots.tolist()
+    assert c.refine([0.2, 0.4]).shape == (8,)
+    assert c.elevate_degree().degree == 4 and c.elevate_degree(2).degree == 5
+    a, b = c.split(0.3)
+    assert a.domain == (0.0, 0.3) and b.domain == (0.3, 1.0)
+    assert c.restrict((0.2, 0.8)).domain == (0.2, 0.8)
+    np.testing.assert_allclose(c.reverse()(t), c(1 - t), atol=1e-14)
+    for r in (c.insert_knot(0.5), c.refine([0.2, 0.4]), c.elevate_degree()):
+        np.testing.assert_allclose(r(t), c(t), atol=1e-14)
+    with pytest.raises(TypeError, match="a BSplineCurve has no iso-curves"):
+        c.iso(u=0.5)
+    with pytest.raises(TypeError, match=r"insert_knot\(\) of a BSplineCurve takes u=, got v="):
+        c.insert_knot(v=0.5)
+    with pytest.raises(TypeError, match=r"takes the value alone or u=, not both"):
+        c.insert_knot(0.5, u=0.5)
+
+
+def test_one_call_refines_several_directions():
+    s = bsolid.BSplineSolid(np.random.default_rng(0).normal(size=(4, 4, 4, 3)), degree=2)
+    both = s.refine(u=[0.2, 0.4], w=[0.5])
+    assert both.shape == (6, 4, 5)
+    assert both == s.refine(u=[0.2, 0.4]).refine(w=[0.5])
+    assert s.elevate_degree(u=1, w=2).degree == (3, 2, 4)
+    assert s.insert_knot(u=0.3, v=0.25, times=2).shape == (6, 6, 4)
+    assert s.restrict(u=(0.2, 0.6), w=(0.5, 1.0)).domain == ((0.2, 0.6), (0.0, 1.0), (0.5, 1.0))
+    x = np.random.default_rng(2).uniform(size=(50, 3))
+    np.testing.assert_allclose(both.evaluate(x), s.evaluate(x), atol=1e-13)
+    mirrored = np.column_stack([1 - x[:, 0], x[:, 1], 1 - x[:, 2]])
+    np.testing.assert_allclose(s.reverse(u=True, w=True).evaluate(x), s.evaluate(mirrored), atol=1e-13)
+    assert s.reverse(u=False) == s

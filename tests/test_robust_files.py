@@ -4,6 +4,7 @@ permission bits, the file-level metadata) and cleans up after a killed save;
 the peers' readers check every count against the data; exports refuse what
 their format cannot hold and warn when float32 loses the geometry."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -116,9 +117,16 @@ def test_file_metadata_round_trips(tmp_path):
     bsolid.save(path, {"box": shapes.box(), "torus": shapes.torus()}, metadata=meta)
     model = bsolid.load_model(path)
     assert model.metadata == meta
-    assert [e.name for e in model] == ["box", "torus"]  # still a list of entries
+    assert [e.name for e in model] == ["box", "torus"]  # still a sequence of entries
+    # a model and its entries are immutable; replace() gives changed copies
+    with pytest.raises(TypeError):
+        model[0].metadata["colour"] = "red"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        model[0].name = "b"
+    with pytest.raises(TypeError):
+        model.metadata["x"] = 1
+    model = io.Model([dataclasses.replace(model[0], metadata={"colour": "red"}), model[1]], model.metadata)
     # load then save keeps everything: names, per-spline and file metadata
-    model[0].metadata["colour"] = "red"
     again = tmp_path / "again.json"
     bsolid.save(again, model)
     back = bsolid.load_model(again)
@@ -127,7 +135,7 @@ def test_file_metadata_round_trips(tmp_path):
     # an explicit metadata argument wins; load still gives splines
     bsolid.save(again, model, metadata={"x": 1})
     assert bsolid.load_model(again).metadata == {"x": 1}
-    assert isinstance(bsolid.load(again), list) and len(bsolid.load(again)) == 2
+    assert bsolid.load_model(again).splines == [shapes.box(), shapes.torus()]
     # metadata of the wrong type is refused with its place
     doc = json.loads(path.read_text())
     doc["metadata"] = [1, 2]
@@ -172,14 +180,14 @@ def test_saving_keeps_the_permission_bits(tmp_path):
     bsolid.save(path, shapes.torus())
     assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
     os.chmod(path, 0o640)
-    io.export_mesh(shapes.box(), tmp_path / "m.stl")
+    io.export_mesh(tmp_path / "m.stl", shapes.box())
     os.chmod(tmp_path / "m.stl", 0o604)
-    io.export_mesh(shapes.box(), tmp_path / "m.stl")
+    io.export_mesh(tmp_path / "m.stl", shapes.box())
     assert stat.S_IMODE(os.stat(tmp_path / "m.stl").st_mode) == 0o604
     old = os.umask(0o027)
     try:
         bsolid.save(tmp_path / "new.json", shapes.box())
-        io.export_mesh(shapes.box(), tmp_path / "new.vtu")
+        io.export_mesh(tmp_path / "new.vtu", shapes.box())
     finally:
         os.umask(old)
     assert stat.S_IMODE(os.stat(tmp_path / "new.json").st_mode) == 0o640  # a new file: the umask's default
@@ -346,7 +354,7 @@ def test_points_of_more_than_three_coordinates_are_refused(tmp_path):
     s = bsolid.BSplineSolid(np.random.default_rng(0).normal(size=(2, 2, 2, 4)))
     for ext in ("vtu", "vtk", "stl", "obj", "ply", "off", "glb"):
         with pytest.raises(ValueError, match=rf"{ext.upper()} holds points of at most 3 coordinates, got 4"):
-            io.export_mesh(s, tmp_path / f"x.{ext}")
+            io.export_mesh(tmp_path / f"x.{ext}", s)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -354,22 +362,22 @@ def test_float32_formats_warn_when_triangles_collapse(tmp_path):
     pytest.importorskip("meshio")
     far = shapes.box(size=(1e-3, 1e-3, 1e-3), origin=(1e4, 1e4, 1e4))
     with pytest.warns(io.PrecisionWarning, match=r"STL stores float32 coordinates: (\d+) of (\d+) triangles become degenerate") as rec:
-        io.export_mesh(far, tmp_path / "far.stl", plot_points=9)
+        io.export_mesh(tmp_path / "far.stl", far, plot_points=9)
     n = int(str(rec[0].message).split(": ")[1].split(" of ")[0])
     assert n > 0
     with pytest.warns(io.PrecisionWarning, match=r"GLB stores float32 coordinates"):
-        io.export_mesh(far, tmp_path / "far.glb", plot_points=9)
+        io.export_mesh(tmp_path / "far.glb", far, plot_points=9)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        io.export_mesh(far, tmp_path / "far.ply", plot_points=9)  # float64: nothing lost
-        io.export_mesh(shapes.box(), tmp_path / "near.stl", plot_points=9)
+        io.export_mesh(tmp_path / "far.ply", far, plot_points=9)  # float64: nothing lost
+        io.export_mesh(tmp_path / "near.stl", shapes.box(), plot_points=9)
     assert issubclass(io.PrecisionWarning, UserWarning)
 
 
 def test_gltf_export(tmp_path):
     trimesh = pytest.importorskip("trimesh")
     path = tmp_path / "s.gltf"
-    io.export_mesh(shapes.sphere(), path, color="red")
+    io.export_mesh(path, shapes.sphere(), color="red")
     doc = json.loads(path.read_text())
     assert doc["asset"]["version"] == "2.0"
     assert all(b["uri"].startswith("data:") for b in doc["buffers"])  # one self-contained file

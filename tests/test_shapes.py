@@ -37,7 +37,7 @@ def test_cylinder_walls_sit_at_their_radii(angle):
 
 
 def test_torus_surface_sits_at_the_tube_radius():
-    t = shapes.torus(major_radius=3.0, minor_radius=1.25, inner_minor_radius=0.5)
+    t = shapes.torus(radius=3.0, tube_radius=1.25, inner_tube_radius=0.5)
     g = _grid(t, 41)
     rho = np.hypot(np.hypot(g[..., 0], g[..., 1]) - 3.0, g[..., 2])
     np.testing.assert_allclose(rho[-1], 1.25, rtol=0, atol=8 * 3 * ULP)
@@ -64,9 +64,9 @@ def test_sphere_surface_sits_at_the_radius():
         (lambda: shapes.cylinder(radius=2, inner_radius=1, height=2), math.pi * (4 - 1) * 2),
         (lambda: shapes.cylinder(radius=1.5, inner_radius=0, height=0.7), math.pi * 1.5**2 * 0.7),
         (lambda: shapes.cylinder(radius=2, inner_radius=1, height=1, angle=math.pi / 3), math.pi / 3 / 2 * (4 - 1)),
-        (lambda: shapes.torus(major_radius=2, minor_radius=1), 2 * math.pi**2 * 2 * 1),
-        (lambda: shapes.torus(major_radius=3, minor_radius=1, inner_minor_radius=0.5), 2 * math.pi**2 * 3 * (1 - 0.25)),
-        (lambda: shapes.torus(major_radius=3, minor_radius=1, angle=math.pi / 2), 2 * math.pi**2 * 3 / 4),
+        (lambda: shapes.torus(radius=2, tube_radius=1), 2 * math.pi**2 * 2 * 1),
+        (lambda: shapes.torus(radius=3, tube_radius=1, inner_tube_radius=0.5), 2 * math.pi**2 * 3 * (1 - 0.25)),
+        (lambda: shapes.torus(radius=3, tube_radius=1, angle=math.pi / 2), 2 * math.pi**2 * 3 / 4),
         (lambda: shapes.sphere(radius=1.3), 4 / 3 * math.pi * 1.3**3),
         (lambda: shapes.sphere(radius=2, inner_radius=1), 4 / 3 * math.pi * (8 - 1)),
     ],
@@ -133,7 +133,7 @@ def test_invert_random_perturbed_boxes(seed):
 
 
 def test_contains_and_points_outside():
-    t = shapes.torus(major_radius=2, minor_radius=1)
+    t = shapes.torus(radius=2, tube_radius=1)
     inside = t.contains([[2, 0, 0], [0, -2.9, 0], [2.5, 0, 0.5]])
     outside = t.contains([[0, 0, 0], [3.1, 0, 0], [2, 0, 1.01]])
     assert inside.all() and not outside.any()
@@ -170,7 +170,7 @@ def test_jacobian_determinant_of_the_box():
 
 
 def test_extrude_revolve_ruled():
-    disk = shapes.cylinder(radius=1, inner_radius=0.5, height=1).iso("w", 0.0)  # an annulus at z = 0
+    disk = shapes.cylinder(radius=1, inner_radius=0.5, height=1).iso(w=0.0)  # an annulus at z = 0
     ext = shapes.extrude(disk, (0, 0, 2))
     assert abs(ext.volume() - math.pi * 0.75 * 2) <= 1e-12 * ext.volume()
     np.testing.assert_allclose(ext(0.3, 0.6, 1.0) - ext(0.3, 0.6, 0.0), [0, 0, 2], atol=1e-15)
@@ -184,24 +184,24 @@ def test_extrude_revolve_ruled():
     a = bsolid.BSplineSurface(np.random.default_rng(0).normal(size=(3, 4, 3)))
     b = a.translate((0, 0, 3))
     r = shapes.ruled(a, b)
-    np.testing.assert_allclose(r.iso("w", 0.0).evaluate([[0.2, 0.7]]), a.evaluate([[0.2, 0.7]]), atol=1e-15)
-    np.testing.assert_allclose(r.iso("w", 1.0).evaluate([[0.2, 0.7]]), b.evaluate([[0.2, 0.7]]), atol=1e-15)
+    np.testing.assert_allclose(r.iso(w=0.0).evaluate([[0.2, 0.7]]), a.evaluate([[0.2, 0.7]]), atol=1e-15)
+    np.testing.assert_allclose(r.iso(w=1.0).evaluate([[0.2, 0.7]]), b.evaluate([[0.2, 0.7]]), atol=1e-15)
 
 
 def test_loft_reproduces_every_section():
-    base = shapes.cylinder(radius=1, inner_radius=0.3, height=1).iso("w", 0.0)
+    base = shapes.cylinder(radius=1, inner_radius=0.3, height=1).iso(w=0.0)
     secs = [base.scale((1 + 0.3 * k, 1 + 0.3 * k, 1)).translate((0.2 * k, 0, k)) for k in range(5)]
     lo = shapes.loft(secs, degree=3, params=[0, 0.2, 0.5, 0.7, 1.0])
     assert lo.degree == (1, 2, 3)
     for k, t in enumerate([0, 0.2, 0.5, 0.7, 1.0]):
         uv = np.random.default_rng(k).uniform(0, 1, (20, 2))
-        np.testing.assert_allclose(lo.iso("w", t).evaluate(uv), secs[k].evaluate(uv), atol=1e-13)
+        np.testing.assert_allclose(lo.iso(w=t).evaluate(uv), secs[k].evaluate(uv), atol=1e-13)
     auto = shapes.loft(secs)
     assert auto.domain[2] == (0.0, 1.0)
 
 
 def test_sweep_along_a_straight_line_is_an_extrusion():
-    disk = shapes.cylinder(radius=1, inner_radius=0, height=1).iso("w", 0.0)
+    disk = shapes.cylinder(radius=1, inner_radius=0, height=1).iso(w=0.0)
     path = bsolid.BSplineCurve([[0, 0, 0], [0, 0, 1], [0, 0, 2]], degree=1)
     sw = shapes.sweep(disk, path, sections=5)
     assert abs(sw.volume() - math.pi * 2) <= 1e-12 * 2 * math.pi
@@ -228,7 +228,7 @@ def _true_helix_distance(points, params, R, r, pitch, turns):
 @pytest.mark.parametrize("tol", [1e-2, 1e-4])
 def test_helix_deviation_matches_an_independent_measurement(tol):
     R, r, pitch, turns = 2.0, 0.5, 2.0, 2.0
-    solid, dev = shapes.helix(radius=R, tube_radius=r, pitch=pitch, turns=turns, tolerance=tol)
+    solid, dev = shapes.helix_fit(radius=R, tube_radius=r, pitch=pitch, turns=turns, tolerance=tol)
     assert 0 < dev <= tol
     rng = np.random.default_rng(1)
     params = rng.uniform(0, 1, (20000, 3))
@@ -254,16 +254,16 @@ def test_helix_deviation_matches_an_independent_measurement(tol):
         (lambda: shapes.cylinder(radius=-1), ValueError, r"radius must be positive and finite, got -1"),
         (lambda: shapes.cylinder(height=0), ValueError, r"height must be positive and finite, got 0"),
         (lambda: shapes.cylinder(angle=7.0), ValueError, r"angle must be in \(0, 2 pi\], got 7"),
-        (lambda: shapes.torus(major_radius=1, minor_radius=2), ValueError, r"minor_radius must be smaller than major_radius = 1, got 2"),
+        (lambda: shapes.torus(radius=1, tube_radius=2), ValueError, r"tube_radius must be smaller than radius = 1, got 2"),
         (lambda: shapes.sphere(radius=np.nan), ValueError, r"radius must be positive and finite, got NaN"),
         (lambda: shapes.box((1, 0, 1)), ValueError, r"size\[1\] must be positive and finite, got 0"),
-        (lambda: shapes.extrude(shapes.box().iso("u", 0), (0, 0, 0)), ValueError, r"vector must be non-zero, got \(0, 0, 0\)"),
+        (lambda: shapes.extrude(shapes.box().iso(u=0), (0, 0, 0)), ValueError, r"vector must be non-zero, got \(0, 0, 0\)"),
         (lambda: shapes.extrude(shapes.box(), (0, 0, 1)), TypeError, r"surface must be a BSplineCurve or BSplineSurface, got BSplineSolid"),
-        (lambda: shapes.revolve(shapes.box().iso("u", 0), axis_direction=(0, 0, 0)), ValueError, r"axis_direction must be non-zero"),
-        (lambda: shapes.ruled(shapes.box().iso("u", 0), shapes.cylinder().iso("u", 0)), ValueError, r"surfaces do not match: u-direction degree 2 of item 1 differs from 1 of item 0"),
-        (lambda: shapes.loft([shapes.box().iso("u", 0)]), ValueError, r"surfaces need at least 2 sections, got 1"),
-        (lambda: shapes.loft([shapes.box().iso("u", 0)] * 2), ValueError, r"surfaces sections 0 and 1 coincide"),
-        (lambda: shapes.loft([shapes.box().iso("u", 0), shapes.box().iso("u", 1)], params=[0, 0]), ValueError, r"params must be strictly increasing"),
+        (lambda: shapes.revolve(shapes.box().iso(u=0), axis_direction=(0, 0, 0)), ValueError, r"axis_direction must be non-zero"),
+        (lambda: shapes.ruled(shapes.box().iso(u=0), shapes.cylinder().iso(u=0)), ValueError, r"surfaces do not match: u-direction degree 2 of item 1 differs from 1 of item 0"),
+        (lambda: shapes.loft([shapes.box().iso(u=0)]), ValueError, r"surfaces need at least 2 sections, got 1"),
+        (lambda: shapes.loft([shapes.box().iso(u=0)] * 2), ValueError, r"surfaces sections 0 and 1 coincide"),
+        (lambda: shapes.loft([shapes.box().iso(u=0), shapes.box().iso(u=1)], params=[0, 0]), ValueError, r"params must be strictly increasing"),
         (lambda: shapes.helix(tube_radius=3), ValueError, r"tube_radius must be smaller than radius = 2, got 3"),
         (lambda: shapes.helix(tolerance=0), ValueError, r"tolerance must be positive and finite, got 0"),
         (lambda: shapes.box().invert([[0, 0]]), ValueError, r"points must have shape \(\.\.\., 3\), got shape \(1, 2\)"),

@@ -267,8 +267,8 @@ def _cmd_render(args):
     for k, pp in zip(chosen, counts):
         s = entries[k].spline
         if args.lattice:
-            scene.add(plot.Lattice(s))
-        scene.add(s, plot_points=pp, cells=args.cells, **_style(args))
+            scene = scene.add(plot.Lattice(s))
+        scene = scene.add(s, plot_points=pp, cells=args.cells, **_style(args))
     scene.save(args.output, backend=args.backend)
     print(f"wrote {args.output}: {_described(entries, chosen)}")
     return 0
@@ -305,7 +305,7 @@ def _cmd_export(args):
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        io.export_mesh(mesh, args.output)
+        io.export_mesh(args.output, mesh)
     incomplete = False
     for w in caught:
         print(f"bsolid export: warning: {w.message}", file=sys.stderr)
@@ -375,7 +375,7 @@ def _cmd_examples(args):
         "curve_2d": paper.curve_2d(), "curve_3d": paper.curve_3d(), "random_surface": paper.random_surface(),
         "ring_surface": paper.ring_surface(), "ring_solid": paper.ring_solid(), "first_example": paper.first_example(),
         "nurbs_example": paper.nurbs_example(), "hollow_cylinder": paper.hollow_cylinder_step(4),
-        "torus": shapes.torus(), "helix": shapes.helix(tolerance=1e-4)[0],
+        "torus": shapes.torus(), "helix": shapes.helix(tolerance=1e-4),
     }
     bar = _Progress()
     for k, (name, s) in enumerate(models.items()):

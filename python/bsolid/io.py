@@ -22,11 +22,15 @@ True
 from __future__ import annotations
 
 import contextlib
+import copy
+import dataclasses
 import json
 import math
 import os
 import stat
+import types
 import warnings
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -64,32 +68,69 @@ class ExportWarning(UserWarning):
     is not a closed surface."""
 
 
+def _frozen_metadata(metadata, where):
+    if metadata is None:
+        return types.MappingProxyType({})
+    if not isinstance(metadata, Mapping):
+        raise TypeError(f"{where} must be a dict, got {type(metadata).__name__}")
+    return types.MappingProxyType(copy.deepcopy(dict(metadata)))
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
 class Entry:
-    """One spline of a model file: ``name``, ``spline``, ``metadata``."""
+    """One spline of a model file: ``name`` (a string or None), ``spline``,
+    ``metadata`` (a read-only mapping, copied from the one given).
 
-    __slots__ = ("name", "spline", "metadata")
+    Immutable like the spline: ``dataclasses.replace(entry, name="b")`` makes
+    a changed copy."""
 
-    def __init__(self, name, spline, metadata=None):
-        self.name = name
-        self.spline = spline
-        self.metadata = dict(metadata or {})
+    name: str | None
+    spline: BSplineCurve | BSplineSurface | BSplineSolid
+    metadata: Mapping = dataclasses.field(default=None)
+
+    def __post_init__(self):
+        if self.name is not None and not isinstance(self.name, str):
+            raise TypeError(f"Entry.name must be a string or None, got {type(self.name).__name__}")
+        if not isinstance(self.spline, (BSplineCurve, BSplineSurface, BSplineSolid)):
+            raise TypeError(f"Entry.spline must be a BSplineCurve, BSplineSurface or BSplineSolid, got {type(self.spline).__name__}")
+        object.__setattr__(self, "metadata", _frozen_metadata(self.metadata, "Entry.metadata"))
 
     def __repr__(self):
         return f"Entry(name={self.name!r}, spline={self.spline!r})"
 
 
-class Model(list):
-    """The entries of a model file, a list of :class:`Entry`, with the file's
-    own ``metadata`` (a dict). :func:`load_model` returns one, and
+@dataclasses.dataclass(frozen=True, slots=True, init=False)
+class Model(Sequence):
+    """The entries of a model file: an immutable sequence of :class:`Entry`
+    (``model[0]``, ``len(model)``, iteration), with the file's own
+    ``metadata`` (a read-only mapping). :func:`load_model` returns one, and
     :func:`save` of a Model writes its metadata back, so that loading and
     saving keeps names and metadata."""
 
+    entries: tuple
+    metadata: Mapping
+
     def __init__(self, entries=(), metadata=None):
-        super().__init__(entries)
-        self.metadata = dict(metadata or {})
+        items = tuple(entries)
+        for i, e in enumerate(items):
+            if not isinstance(e, Entry):
+                raise TypeError(f"entries[{i}] must be an Entry, got {type(e).__name__}")
+        object.__setattr__(self, "entries", items)
+        object.__setattr__(self, "metadata", _frozen_metadata(metadata, "metadata"))
+
+    def __getitem__(self, i):
+        return self.entries[i]
+
+    def __len__(self):
+        return len(self.entries)
+
+    @property
+    def splines(self) -> list:
+        """The splines of the entries, in order."""
+        return [e.spline for e in self.entries]
 
     def __repr__(self):
-        return f"Model({list.__repr__(self)}, metadata={self.metadata!r})"
+        return f"Model({list(self.entries)!r}, metadata={dict(self.metadata)!r})"
 
 
 # ----- writing ---------------------------------------------------------------
@@ -155,20 +196,21 @@ def to_dict(obj, name=None, metadata=None) -> dict:
     if not entries:
         raise ValueError("a model must hold at least one spline, got none (a file without items cannot be read back)")
     if name is not None and len(entries) == 1:
-        entries[0] = Entry(name, entries[0].spline, entries[0].metadata)
-    if metadata is not None and not isinstance(metadata, dict):
+        entries = [dataclasses.replace(entries[0], name=name)]
+    if metadata is not None and not isinstance(metadata, Mapping):
         raise TypeError(f"metadata must be a dict, got {type(metadata).__name__}")
-    for i, e in enumerate(entries):
-        if not isinstance(e.spline, (BSplineCurve, BSplineSurface, BSplineSolid)):
-            raise TypeError(f"items[{i}] must be a BSplineCurve, BSplineSurface or BSplineSolid, got {type(e.spline).__name__}")
-        if e.name is not None and not isinstance(e.name, str):
-            raise TypeError(f"items[{i}].name must be a string, got {type(e.name).__name__}")
     return {
         "format": "bsolid",
         "version": FORMAT_VERSION,
         "metadata": dict(metadata or {}),
         "items": [_spline_dict(e.spline, e.name, e.metadata) for e in entries],
     }
+
+
+def _path_first(func, path, obj):
+    """A clear TypeError for the 0.1 argument order ``func(obj, path)``."""
+    if isinstance(obj, (str, os.PathLike)) and not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"{func}() takes the path first: {func}(path, obj), got a {type(path).__name__} as the path")
 
 
 def _dumps(doc) -> bytes:
@@ -194,6 +236,7 @@ def save(path, obj, name=None, metadata=None) -> None:
         An empty model, metadata that is not finite JSON data, or a target that
         is not a regular file; nothing is written then.
     """
+    _path_first("save", path, obj)
     atomic_write(path, _dumps(to_dict(obj, name=name, metadata=metadata)))
 
 
@@ -507,9 +550,19 @@ def load_model(path) -> Model:
 
 
 def load(path):
-    """The spline of a one-spline bsolid JSON file (a list of splines for a model)."""
-    entries = load_model(path)
-    return entries[0].spline if len(entries) == 1 else [e.spline for e in entries]
+    """The spline of a bsolid JSON file that holds one (:func:`load_model`
+    reads a file of several, with their names and metadata).
+
+    Raises
+    ------
+    FileFormatError
+        Anything wrong with the file, or a file of several splines; the
+        message starts with the path.
+    """
+    model = load_model(path)
+    if len(model) != 1:
+        raise FileFormatError(f"{path}: holds {len(model)} splines, load() reads a file of one; load_model(path) reads them all")
+    return model[0].spline
 
 
 # ----- peers -------------------------------------------------------------------
@@ -810,7 +863,7 @@ FLOAT32_FORMATS = (".stl", ".glb", ".gltf")
 _MESHIO_FORMAT = {".vtu": "vtu", ".vtk": "vtk", ".stl": "stl", ".obj": "obj", ".ply": "ply", ".off": "off"}
 
 
-def export_mesh(obj, path, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
+def export_mesh(path, obj, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     """Write a spline's mesh (or a HexMesh / QuadMesh), by the extension:
     ``.vtu`` / ``.vtk`` hexahedra with point data (parameters, det J);
     ``.stl``, ``.obj``, ``.ply``, ``.off`` the boundary triangles (meshio);
@@ -835,6 +888,7 @@ def export_mesh(obj, path, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     An export that would hold nothing (no cells, or no boundary triangles)
     is refused with a ValueError and writes no file.
     """
+    _path_first("export_mesh", path, obj)
     from .mesh import HexMesh, QuadMesh
 
     ext = os.path.splitext(str(path))[1].lower()

@@ -23,6 +23,8 @@ QuadMesh(9 points, 4 quads)
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 
 from . import _core
@@ -99,14 +101,21 @@ class _Mesh:
     __slots__ = ("points", "cells", "point_data", "node_to_point", "_boundary")
 
     def _set(self, points, cells, point_data, node_to_point, boundary):
-        self.points = points
-        self.cells = cells
-        self.point_data = dict(point_data or {})
-        self.node_to_point = node_to_point
-        self._boundary = boundary
-        for a in (points, cells, node_to_point):
+        data = dict(point_data or {})
+        for a in (points, cells, node_to_point, *data.values()):
             if a is not None:
                 a.setflags(write=False)
+        put = object.__setattr__
+        put(self, "points", points)
+        put(self, "cells", cells)
+        put(self, "point_data", types.MappingProxyType(data))
+        put(self, "node_to_point", node_to_point)
+        put(self, "_boundary", boundary)
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"{type(self).__name__} is immutable; build a new mesh from its arrays")
+
+    __delattr__ = __setattr__
 
     @classmethod
     def _make(cls, points, cells, point_data=None, node_to_point=None, boundary=None):
@@ -189,7 +198,7 @@ class QuadMesh(_Mesh):
 
         pts = self.points if self.points.shape[1] == 3 else np.column_stack([self.points, np.zeros(len(self.points))])
         kind = "triangle" if self.cells.shape[1] == 3 else "quad"
-        return meshio.Mesh(pts, [(kind, np.asarray(self.cells))], point_data=self.point_data)
+        return meshio.Mesh(pts, [(kind, np.asarray(self.cells))], point_data=dict(self.point_data))
 
     def to_pyvista(self):
         """A ``pyvista.PolyData``; needs pyvista (extra ``bsolid[vtk]``)."""
@@ -295,7 +304,7 @@ class HexMesh(_Mesh):
         """A ``meshio.Mesh`` of hexahedra with the point data; needs meshio."""
         meshio = require("meshio", "io", "to_meshio()")
 
-        return meshio.Mesh(self.points, [("hexahedron", np.asarray(self.cells))], point_data=self.point_data)
+        return meshio.Mesh(self.points, [("hexahedron", np.asarray(self.cells))], point_data=dict(self.point_data))
 
     def to_pyvista(self):
         """A ``pyvista.UnstructuredGrid``; needs pyvista (extra ``bsolid[vtk]``)."""

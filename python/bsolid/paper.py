@@ -176,7 +176,7 @@ FIGURES = [
     ("fig1a", "Fig. 1 (left). In[1]: BSplineBasis[{2, U}, 2, u], U = {0,0,0,1,2,3,3,3}.",
      "fig = plot.plot_basis(2, paper.BASIS_KNOTS, 2)"),
     ("fig1b", "Fig. 1 (right). In[3]: the tensor product BSplineBasis[{2,U},2,u] BSplineBasis[{2,V},2,v].",
-     "scene = plot.plot_tensor_basis(2, paper.BASIS_KNOTS, 2)"),
+     "fig = plot.plot_tensor_basis(2, paper.BASIS_KNOTS, 2)"),
     ("fig2a", "Fig. 2 (left). In[5]: a B-spline curve in R^2 with its control polygon (green) and points (red).",
      "scene = plot.Scene(boxed=False).add(paper.curve_2d())"),
     ("fig2b", "Fig. 2 (right). In[7]: a B-spline curve in R^3 with its control polygon and points.",
@@ -212,13 +212,13 @@ FIGURES = [
      "solid = bsolid.shapes.torus()\n"
      "scene = plot.Scene().add(plot.Lattice(solid).styled(linewidth=1.2, pointsize=14)).add(solid, opacity=0.35)"),
     ("fig8b", "Fig. 8 (right). The solid torus cut open: the part w in [0, 3/4], showing the solid interior.",
-     "solid = bsolid.shapes.torus().restrict([None, None, (0.0, 0.75)])\n"
+     "solid = bsolid.shapes.torus().restrict(w=(0.0, 0.75))\n"
      "scene = plot.Scene(boxed=False).add(solid)"),
     ("fig9a", "Fig. 9 (left). Modeling a solid helix (coil radius 2, tube radius 0.5, pitch 2, two turns), within 1e-4 of the true helix.",
-     "solid, deviation = bsolid.shapes.helix(tolerance=1e-4)\n"
+     "solid = bsolid.shapes.helix(tolerance=1e-4)\n"
      "scene = plot.Scene().add(solid, color=(0.55, 0.75, 0.95))"),
     ("fig9b", "Fig. 9 (right). The solid helix as hexahedral cells, the paper's MakePolyhedrons look.",
-     "solid, deviation = bsolid.shapes.helix(tolerance=1e-3)\n"
+     "solid = bsolid.shapes.helix(tolerance=1e-3)\n"
      "scene = plot.Scene(boxed=False).add(solid, cells=True, plot_points=(3, 13, 121), edgecolor=plot.MMA_BLUE)"),
 ]
 

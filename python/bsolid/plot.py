@@ -69,7 +69,34 @@ class Style:
         return dataclasses.replace(self, **kw)
 
 
-class Lattice:
+def _frozen_points(points, name):
+    a = np.array(points, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+class _Value:
+    """Immutable like the splines: restyle with ``styled(**kw)`` or
+    :func:`dataclasses.replace`, which return new objects."""
+
+    __slots__ = ()
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"{type(self).__name__} is immutable; styled(**kw) returns a changed copy")
+
+    __delattr__ = __setattr__
+
+    def styled(self, **kw):
+        """A copy with some options changed."""
+        names = [f.name for f in dataclasses.fields(self)]
+        unknown = set(kw) - set(names)
+        if unknown:
+            raise TypeError(f"unknown {type(self).__name__} option(s) {sorted(unknown)}; use {', '.join(names)}")
+        return dataclasses.replace(self, **kw)
+
+
+@dataclass(frozen=True, eq=False)
+class Lattice(_Value):
     """The control lattice, the paper's ``Meshing``: grey points and thick lines
     along each index direction, red along w, green along v, blue along u.
 
@@ -77,21 +104,17 @@ class Lattice:
     accepts a spline (its control points) or a grid of points of shape
     (n1, [n2, [n3,]] dim). ``styled(**kw)`` returns a restyled copy."""
 
-    def __init__(self, source, point_color="0.5", colors=("blue", "green", "red"), linewidth=2.0, pointsize=30.0):
-        pts = source.control_points if hasattr(source, "control_points") else np.asarray(source, dtype=float)
-        self.points = np.asarray(pts, dtype=float)
-        self.point_color = point_color
-        self.colors = tuple(colors)
-        self.linewidth = linewidth
-        self.pointsize = pointsize
+    points: np.ndarray
+    point_color: object = "0.5"
+    colors: tuple = ("blue", "green", "red")
+    linewidth: float = 2.0
+    pointsize: float = 30.0
 
-    def styled(self, **kw) -> "Lattice":
-        new = Lattice(self.points, self.point_color, self.colors, self.linewidth, self.pointsize)
-        for k, v in kw.items():
-            if not hasattr(new, k):
-                raise TypeError(f"unknown lattice option {k!r}; use point_color, colors, linewidth, pointsize")
-            setattr(new, k, v)
-        return new
+    def __post_init__(self):
+        src = self.points
+        pts = src.control_points if hasattr(src, "control_points") else src
+        object.__setattr__(self, "points", _frozen_points(pts, "points"))
+        object.__setattr__(self, "colors", tuple(self.colors))
 
     def polylines(self):
         """``(color, polyline)`` pairs: every row of the net along each index direction."""
@@ -104,23 +127,29 @@ class Lattice:
         return out
 
 
-class Points:
-    """Points to draw: ``Points(xyz, color="red", size=20)``."""
+@dataclass(frozen=True, eq=False)
+class Points(_Value):
+    """Points to draw: ``Points(xyz, color="red", pointsize=20)``."""
 
-    def __init__(self, points, color="red", size=20.0):
-        self.points = np.asarray(points, dtype=float).reshape(-1, np.shape(points)[-1])
-        self.color = color
-        self.size = size
+    points: np.ndarray
+    color: object = "red"
+    pointsize: float = 20.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "points", _frozen_points(np.asarray(self.points, dtype=float).reshape(-1, np.shape(self.points)[-1]), "points"))
 
 
-class Lines:
-    """Polylines to draw: ``Lines([line, ...], color="0.3", width=1)``; one array or a list."""
+@dataclass(frozen=True, eq=False)
+class Lines(_Value):
+    """Polylines to draw: ``Lines([line, ...], color="0.3", linewidth=1)``; one array or a list."""
 
-    def __init__(self, lines, color="0.3", width=1.0):
-        arr = lines if isinstance(lines, (list, tuple)) else [lines]
-        self.lines = [np.asarray(a, dtype=float) for a in arr]
-        self.color = color
-        self.width = width
+    lines: tuple
+    color: object = "0.3"
+    linewidth: float = 1.0
+
+    def __post_init__(self):
+        arr = self.lines if isinstance(self.lines, (list, tuple)) else [self.lines]
+        object.__setattr__(self, "lines", tuple(_frozen_points(a, "lines") for a in arr))
 
 
 def _rgba(color, alpha=1.0):
@@ -165,30 +194,45 @@ class Scene:
         _check_image((w, h), 1.0, "image_size")
         if not (isinstance(dpi, (int, float)) and math.isfinite(dpi) and dpi > 0):
             raise ValueError(f"dpi must be a positive finite number, got {dpi!r}")
-        self.view_point = tuple(float(x) for x in vp)
-        self.boxed = bool(boxed)
-        self.axes = bool(axes)
-        self.image_size = (int(w), int(h))
-        self.lighting = bool(lighting)
-        self.title = title
-        self.dpi = dpi
-        self.items = []
-        for it in items:
-            self.add(it)
+        object.__setattr__(self, "view_point", tuple(float(x) for x in vp))
+        object.__setattr__(self, "boxed", bool(boxed))
+        object.__setattr__(self, "axes", bool(axes))
+        object.__setattr__(self, "image_size", (int(w), int(h)))
+        object.__setattr__(self, "lighting", bool(lighting))
+        object.__setattr__(self, "title", title)
+        object.__setattr__(self, "dpi", dpi)
+        object.__setattr__(self, "items", tuple(self._entry(it) for it in items))
+
+    __slots__ = ("view_point", "boxed", "axes", "image_size", "lighting", "title", "dpi", "items")
+
+    def __setattr__(self, name, value):
+        raise AttributeError("Scene is immutable; add() returns a new scene")
+
+    __delattr__ = __setattr__
 
     def __repr__(self):
         return f"Scene({len(self.items)} items, view_point={self.view_point})"
 
-    def add(self, item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style):
-        """Add an item with its style (``color``, ``opacity``, ``edgecolor``,
-        ``linewidth``, ``pointsize``). Options: ``cells=True`` draws every cell
-        of a solid or hex mesh (the paper's MakePolyhedrons look) instead of the
-        boundary; ``net`` / ``polygon`` draw a surface's control net / a curve's
-        control polygon (default on); ``plot_points`` as for ``mesh``;
-        ``knot_lines`` draws a solid's knot lines as edges. Returns the scene."""
-        st = Style().replace(**style)
-        self.items.append((item, st, dict(cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines)))
-        return self
+    @staticmethod
+    def _entry(item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style):
+        return (item, Style().replace(**style), dict(cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines))
+
+    def add(self, item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style) -> "Scene":
+        """A new scene with one more item, drawn with its style (``color``,
+        ``opacity``, ``edgecolor``, ``linewidth``, ``pointsize``); this one is
+        unchanged, so chain the calls or reassign: ``scene = scene.add(x)``.
+
+        Options: ``cells=True`` draws every cell of a solid or hex mesh (the
+        paper's MakePolyhedrons look) instead of the boundary; ``net`` /
+        ``polygon`` draw a surface's control net / a curve's control polygon
+        (default on); ``plot_points`` as for ``mesh``; ``knot_lines`` draws a
+        solid's knot lines as edges."""
+        entry = self._entry(item, cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines, **style)
+        new = object.__new__(Scene)
+        for name in Scene.__slots__:
+            object.__setattr__(new, name, getattr(self, name))
+        object.__setattr__(new, "items", self.items + (entry,))
+        return new
 
     # ----- collecting primitives ------------------------------------------
     def _primitives(self):
@@ -256,10 +300,10 @@ class Scene:
             elif isinstance(item, Lattice):
                 self._lattice(item, add_line, add_points)
             elif isinstance(item, Points):
-                add_points(item.points, st.color or item.color, st.pointsize or item.size)
+                add_points(item.points, st.color or item.color, st.pointsize or item.pointsize)
             elif isinstance(item, Lines):
                 for L in item.lines:
-                    add_line(L, st.color or item.color, st.linewidth or item.width)
+                    add_line(L, st.color or item.color, st.linewidth or item.linewidth)
             else:
                 raise TypeError(f"cannot draw a {type(item).__name__}; add splines, meshes, Lattice, Points or Lines")
         return faces, lines, points
@@ -553,12 +597,15 @@ def _knot_lines(s, samples=48):
 
 
 def plot_basis(degree, knots, index, samples=301, deriv=0, color=MMA_BLUE, image_size=(640, 400), dpi=100):
-    """The 2-D plot of one basis function over the knot range (``Plot[BSplineBasis[...]]``): a Figure."""
+    """The 2-D plot of basis functions over the knot range (``Plot[BSplineBasis[...]]``).
+
+    ``index`` is one index or a sequence of them (one curve each, in the
+    colours of matplotlib's cycle after ``color``). Returns a matplotlib
+    Figure, like :func:`plot_tensor_basis`."""
     from matplotlib.figure import Figure
 
-    from .splines import basis
-
     from ._convert import as_int
+    from .splines import basis
 
     samples = as_int(samples, "samples", minimum=2)
     _check_image(image_size, 1.0, "image_size")
@@ -566,18 +613,25 @@ def plot_basis(degree, knots, index, samples=301, deriv=0, color=MMA_BLUE, image
         raise ValueError(f"samples must be at most {MAX_IMAGE_SIDE * 16} for a plot, got {samples}")
     k = np.asarray(knots, dtype=float)
     t = np.linspace(k[0], k[-1], samples)
+    idx = np.asarray(index)
+    values = basis(degree, k, index, t, deriv=deriv)
     fig = Figure(figsize=(image_size[0] / dpi, image_size[1] / dpi), dpi=dpi)
     ax = fig.add_subplot()
-    ax.plot(t, basis(degree, k, index, t, deriv=deriv), color=color, lw=2)
+    for j, row in enumerate(np.reshape(values, (-1, len(t)))):
+        ax.plot(t, row, color=color if j == 0 else None, lw=2)
     ax.set_xlim(k[0], k[-1])
     ax.grid(alpha=0.25)
     ax.set_xlabel("t")
-    ax.set_title(f"BSplineBasis[{{{degree}, {{{', '.join(f'{x:g}' for x in k)}}}}}, {index}, t]", fontsize=10)
+    shown = f"{int(idx)}" if idx.ndim == 0 else "{" + ", ".join(str(int(i)) for i in idx.ravel()) + "}"
+    ax.set_title(f"BSplineBasis[{{{degree}, {{{', '.join(f'{x:g}' for x in k)}}}}}, {shown}, t]", fontsize=10)
     return fig
 
 
 def plot_tensor_basis(degree, knots, index, samples=41, view_point=(1.3, -2.4, 2.0), image_size=(640, 520)):
-    """The tensor-product basis ``N_i(u) N_i(v)`` as a 3-D surface (``Plot3D``): a Scene."""
+    """The tensor-product basis ``N_i(u) N_i(v)`` as a 3-D surface (``Plot3D``).
+
+    Returns a matplotlib Figure, like :func:`plot_basis` (``Scene`` is for
+    geometry: splines, meshes, lattices)."""
     from .mesh import make_mesh
     from .splines import basis
 
@@ -589,5 +643,6 @@ def plot_tensor_basis(degree, knots, index, samples=41, view_point=(1.3, -2.4, 2
     # Plot3D's BoxRatios {1, 1, 0.4}: the height drawn 0.4 of the width
     top = float(z.max()) or 1.0
     grid = np.stack([u, v, z * 0.4 * (k[-1] - k[0]) / top], axis=-1)
-    return Scene(view_point=view_point, image_size=image_size).add(make_mesh(grid), color=(0.96, 0.78, 0.45), edgecolor=(0.45, 0.35, 0.2, 0.5))
+    scene = Scene(view_point=view_point, image_size=image_size).add(make_mesh(grid), color=(0.96, 0.78, 0.45), edgecolor=(0.45, 0.35, 0.2, 0.5))
+    return scene.figure()
 

@@ -10,7 +10,7 @@ its exact knots and weights are in ``docs/shapes.md``.
 
 >>> import numpy as np
 >>> from bsolid import shapes
->>> c = shapes.cylinder()                  # the paper's hollow cylinder: radii 1 and 2, height 2
+>>> c = shapes.cylinder(2.0, inner_radius=1.0)   # the paper's hollow cylinder: radii 1 and 2, height 2
 >>> c
 BSplineSolid(shape=(2, 8, 2), dim=3, degree=(1, 2, 1), domain=[0, 1] x [0, 1] x [0, 1], rational, closed=(False, True, False))
 >>> p = c(1.0, np.linspace(0, 1, 5), 0.5)  # the outer wall, half way up
@@ -23,6 +23,7 @@ True
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -30,7 +31,7 @@ from . import _core
 from ._convert import as_float_array, as_int
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface, _wrap
 
-__all__ = ["box", "cylinder", "torus", "sphere", "extrude", "revolve", "ruled", "loft", "sweep", "helix"]
+__all__ = ["box", "cylinder", "torus", "sphere", "extrude", "revolve", "ruled", "loft", "sweep", "helix", "helix_fit", "HelixFit"]
 
 
 def _vec3(x, name):
@@ -57,33 +58,34 @@ def _placed(s, center):
     return s if center is None else s.translate(_vec3(center, "center"))
 
 
-def box(size=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0)) -> BSplineSolid:
+def box(size=(1.0, 1.0, 1.0), *, origin=(0.0, 0.0, 0.0)) -> BSplineSolid:
     """An axis-aligned box with a corner at ``origin``: trilinear, u, v, w along x, y, z."""
     return _wrap(_core.shape_box(_vec3(origin, "origin"), _vec3(size, "size")))
 
 
-def cylinder(radius=2.0, height=2.0, inner_radius=1.0, angle=2 * math.pi, center=None) -> BSplineSolid:
-    """A cylinder about the z axis from z = 0 to ``height``: hollow with
-    ``inner_radius > 0`` (the paper's Fig. 7, radii 1 and 2, height 2), solid
-    with ``inner_radius=0``, a sector for ``angle < 2 pi``.
+def cylinder(radius=2.0, *, inner_radius=0.0, height=2.0, angle=2 * math.pi, center=None) -> BSplineSolid:
+    """A full cylinder about the z axis from z = 0 to ``height``; a hollow one
+    (a tube) with ``inner_radius > 0``, like the paper's Fig. 7
+    (``cylinder(2.0, inner_radius=1.0)``); a sector for ``angle < 2 pi``.
 
-    u is radial (inner to outer wall, degree 1), v angular (closed for a full
-    turn), w axial (degree 1). ``center`` moves the base centre.
+    u is radial (axis or inner wall to outer wall, degree 1), v angular
+    (closed for a full turn), w axial (degree 1). ``center`` moves the base centre.
     """
     s = _core.shape_cylinder(_num(radius, "radius"), _num(inner_radius, "inner_radius"), _num(height, "height"), _num(angle, "angle"), 0.0)
     return _placed(_wrap(s), center)
 
 
-def torus(major_radius=2.0, minor_radius=1.0, inner_minor_radius=0.0, angle=2 * math.pi, center=None) -> BSplineSolid:
-    """A solid torus about the z axis (a hollow tube with ``inner_minor_radius > 0``),
-    the paper's Fig. 8. u is radial in the tube, v around the tube (closed), w
-    around the z axis (closed for a full turn)."""
-    s = _core.shape_torus(_num(major_radius, "major_radius"), _num(minor_radius, "minor_radius"), _num(inner_minor_radius, "inner_minor_radius"), _num(angle, "angle"))
+def torus(radius=2.0, tube_radius=1.0, *, inner_tube_radius=0.0, angle=2 * math.pi, center=None) -> BSplineSolid:
+    """A full torus about the z axis: the disk of ``tube_radius`` at distance
+    ``radius`` from the axis, turned about it (a hollow tube with
+    ``inner_tube_radius > 0``), the paper's Fig. 8. u is radial in the tube,
+    v around the tube (closed), w around the z axis (closed for a full turn)."""
+    s = _core.shape_torus(_num(radius, "radius"), _num(tube_radius, "tube_radius"), _num(inner_tube_radius, "inner_tube_radius"), _num(angle, "angle"))
     return _placed(_wrap(s), center)
 
 
-def sphere(radius=1.0, inner_radius=0.0, center=None) -> BSplineSolid:
-    """A solid ball (a spherical shell with ``inner_radius > 0``). u is radial,
+def sphere(radius=1.0, *, inner_radius=0.0, center=None) -> BSplineSolid:
+    """A full ball (a spherical shell with ``inner_radius > 0``). u is radial,
     v polar from the south to the north pole, w azimuthal (closed). The poles
     and, for a ball, the centre are collapsed faces."""
     return _placed(_wrap(_core.shape_sphere(_num(radius, "radius"), _num(inner_radius, "inner_radius"))), center)
@@ -136,11 +138,19 @@ def sweep(section, path, sections=None):
     return _wrap(_core.op_sweep(_spline(section, "section", (BSplineSurface,)), path_core, as_int(sections, "sections")))
 
 
-def helix(radius=2.0, tube_radius=0.5, pitch=2.0, turns=2.0, inner_tube_radius=0.0, tolerance=1e-4):
-    """The paper's solid helix (Fig. 9): a disk of ``tube_radius`` in the
-    meridian plane turned about the z axis at distance ``radius`` while rising
-    ``pitch`` per turn, for ``turns`` turns (a hollow tube with
-    ``inner_tube_radius > 0``).
+class HelixFit(NamedTuple):
+    """What :func:`helix_fit` returns: the ``solid`` and the largest
+    ``deviation`` from the true helical solid that was measured."""
+
+    solid: BSplineSolid
+    deviation: float
+
+
+def helix_fit(radius=2.0, tube_radius=0.5, *, inner_tube_radius=0.0, pitch=2.0, turns=2.0, tolerance=1e-4, center=None) -> HelixFit:
+    """The paper's solid helix (Fig. 9) with the distance to the true helical
+    solid measured: a disk of ``tube_radius`` in the meridian plane turned
+    about the z axis at distance ``radius`` while rising ``pitch`` per turn,
+    for ``turns`` turns (a hollow tube with ``inner_tube_radius > 0``).
 
     No NURBS is exactly this solid: it is lofted (cubic along the helix)
     through exact rational sections, doubling their number until the largest
@@ -149,16 +159,26 @@ def helix(radius=2.0, tube_radius=0.5, pitch=2.0, turns=2.0, inner_tube_radius=0
 
     Returns
     -------
-    solid : BSplineSolid
-        u radial in the tube, v around the tube (closed), w along the helix.
-    deviation : float
-        The largest distance measured.
+    HelixFit
+        ``solid`` (u radial in the tube, v around the tube, closed, w along
+        the helix) and ``deviation``, the largest distance measured.
 
     >>> from bsolid import shapes
-    >>> solid, dev = shapes.helix(tolerance=1e-3)
-    >>> dev <= 1e-3
+    >>> fit = shapes.helix_fit(tolerance=1e-3)
+    >>> fit.deviation <= 1e-3
     True
     """
     s, dev = _core.shape_helix(_num(radius, "radius"), _num(tube_radius, "tube_radius"), _num(inner_tube_radius, "inner_tube_radius"),
                                _num(pitch, "pitch"), _num(turns, "turns"), _num(tolerance, "tolerance"))
-    return _wrap(s), dev
+    return HelixFit(_placed(_wrap(s), center), float(dev))
+
+
+def helix(radius=2.0, tube_radius=0.5, *, inner_tube_radius=0.0, pitch=2.0, turns=2.0, tolerance=1e-4, center=None) -> BSplineSolid:
+    """The paper's solid helix (Fig. 9), within ``tolerance`` of the true
+    helical solid: :func:`helix_fit` without the measured deviation.
+
+    >>> from bsolid import shapes
+    >>> shapes.helix(tolerance=1e-3)
+    BSplineSolid(shape=(2, 8, 65), dim=3, degree=(1, 2, 3), domain=[0, 1] x [0, 1] x [0, 1], rational, closed=(False, True, False))
+    """
+    return helix_fit(radius, tube_radius, inner_tube_radius=inner_tube_radius, pitch=pitch, turns=turns, tolerance=tolerance, center=center).solid

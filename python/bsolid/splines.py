@@ -15,14 +15,40 @@ Mathematica's names of the same things.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from . import _core
 from ._convert import as_bool, as_float_array, as_int, knots_per_direction, per_direction
 
-__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis"]
+__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "Inversion", "Quadrature"]
 
 _NAMES = "uvw"
+
+
+class Inversion(NamedTuple):
+    """What :meth:`BSplineSolid.invert` returns, one entry per point."""
+
+    #: The parameters found, shape (..., 3); for a point outside the solid,
+    #: those of the closest point the iteration reached.
+    params: np.ndarray
+    #: ``distance <= tol``, shape (...,).
+    converged: np.ndarray
+    #: ``|r(params) - point|``, shape (...,).
+    distance: np.ndarray
+
+
+class Quadrature(NamedTuple):
+    """What :meth:`BSplineSolid.quadrature` returns: a rule with
+    ``sum f(points) * weights`` the integral of ``f`` over the solid."""
+
+    #: Parameters of the nodes, shape (N, 3).
+    params: np.ndarray
+    #: The nodes in space, shape (N, 3).
+    points: np.ndarray
+    #: ``w_gauss |det J|`` per node, shape (N,).
+    weights: np.ndarray
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -285,94 +311,130 @@ class _TensorProduct:
 
     # ----- refinement (geometry unchanged) --------------------------------
     def _direction(self, direction):
+        """A direction named "u", "v", "w" (or 0, 1, 2) as an axis index."""
         nd = self._NDIR
-        if direction is None:
-            if nd == 1:
-                return 0
-            raise TypeError(f"direction is required for a {type(self).__name__}: one of {list(_NAMES[:nd])}")
         if isinstance(direction, str):
             if direction not in _NAMES[:nd] or len(direction) != 1:
                 raise ValueError(f"direction must be one of {list(_NAMES[:nd])} (or 0 to {nd - 1}), got {direction!r}")
             return _NAMES.index(direction)
         return as_int(direction, "direction")
 
-    def insert_knot(self, direction=None, value=None, times=1):
-        """Insert the knot ``value`` ``times`` times in ``direction`` ("u", "v", "w" or 0, 1, 2).
+    def _by_direction(self, method, value, kw, *, exactly_one=False):
+        """``(axis, value)`` pairs, u first, from a curve's positional ``value``
+        or the ``u=``/``v=``/``w=`` keywords (docs/api.md, "Directions")."""
+        nd, cls = self._NDIR, type(self).__name__
+        names = _NAMES[:nd]
+        given = [(d, x) for d, x in enumerate(kw) if x is not None]
+        for d, _ in given:
+            if d >= nd:
+                raise TypeError(f"{method}() of a {cls} takes {', '.join(f'{n}=' for n in names)}, got {_NAMES[d]}=")
+        if value is not None:
+            if nd > 1:
+                raise TypeError(
+                    f"{method}() of a {cls} takes the direction as a keyword, e.g. {method}({names[0]}=...); got a positional value {value!r}"
+                )
+            if given:
+                raise TypeError(f"{method}() of a curve takes the value alone or u=, not both")
+            given = [(0, value)]
+        if not given:
+            what = "a value" if nd == 1 else "one of " + ", ".join(f"{n}=" for n in names)
+            raise TypeError(f"{method}() needs {what}")
+        if exactly_one and len(given) > 1:
+            raise TypeError(f"{method}() takes one direction at a time, got {', '.join(f'{_NAMES[d]}=' for d, _ in given)}")
+        return given
 
-        The geometry is unchanged (Boehm's algorithm in the one-pass form of
-        Piegl & Tiller A5.4). A closed direction stays closed: every periodic
-        image of the knot is inserted. For a curve, ``direction`` may be omitted:
-        ``curve.insert_knot(value=0.5)``.
+    def insert_knot(self, value=None, /, times=1, *, u=None, v=None, w=None):
+        """Insert one knot ``times`` times, per direction.
+
+        ``curve.insert_knot(0.5)``; ``solid.insert_knot(u=0.5, w=0.2, times=2)``
+        inserts 0.5 in u and 0.2 in w, twice each. The geometry is unchanged
+        (Boehm's algorithm in the one-pass form of Piegl & Tiller A5.4). A
+        closed direction stays closed: every periodic image of the knot is
+        inserted.
 
         Raises
         ------
         ValueError
-            ``value`` outside the domain, a negative ``times``, or a resulting
+            A value outside the domain, a negative ``times``, or a resulting
             multiplicity above the degree.
         """
-        if value is None:
-            raise TypeError("insert_knot needs a value")
-        v = as_float_array(value, "value")
-        if v.ndim != 0:
-            raise TypeError(f"value must be one number, got shape {v.shape}; use refine() for several")
-        return _wrap(self._s.insert_knot(self._direction(direction), float(v), as_int(times, "times")))
+        times = as_int(times, "times")
+        out = self
+        for d, x in self._by_direction("insert_knot", value, (u, v, w)):
+            name = "value" if value is not None else _NAMES[d]
+            a = as_float_array(x, name)
+            if a.ndim != 0:
+                raise TypeError(f"{name} must be one number, got shape {a.shape}; use refine() for several")
+            out = _wrap(out._s.insert_knot(d, float(a), times))
+        return out
 
-    def refine(self, direction=None, values=()):
-        """Insert many knots in ``direction`` in one pass (Piegl & Tiller A5.4).
+    def refine(self, values=None, /, *, u=None, v=None, w=None):
+        """Insert many knots, per direction, in one pass each (Piegl & Tiller A5.4).
 
-        ``values`` is a set: a value listed k times is inserted k times; the
+        ``curve.refine([0.2, 0.4])``; ``solid.refine(u=[0.2, 0.4], w=[0.5])``.
+        Each list is a set: a value listed k times is inserted k times; the
         order does not matter. The geometry is unchanged.
         """
-        v = as_float_array(values, "values")
-        if v.ndim != 1:
-            raise ValueError(f"values must be a flat sequence of numbers, got shape {v.shape}")
-        return _wrap(self._s.refine(self._direction(direction), v.tolist()))
+        out = self
+        for d, x in self._by_direction("refine", values, (u, v, w)):
+            name = "values" if values is not None else _NAMES[d]
+            a = as_float_array(x, name)
+            if a.ndim > 1:
+                raise ValueError(f"{name} must be a flat sequence of numbers, got shape {a.shape}")
+            out = _wrap(out._s.refine(d, a.reshape(-1).tolist()))
+        return out
 
-    def elevate_degree(self, direction=None, times=1):
-        """Raise the degree of ``direction`` by ``times``.
+    def elevate_degree(self, times=None, /, *, u=None, v=None, w=None):
+        """Raise the degree, per direction: ``curve.elevate_degree()`` (by one),
+        ``curve.elevate_degree(2)``, ``solid.elevate_degree(v=1)``, ``solid.elevate_degree(u=1, w=2)``.
 
         The geometry is unchanged, to rounding for any knot spacing: each new
         control point is a convex combination of the old ones (blossoms by
         knot insertion; docs/accuracy.md). An unclamped open direction comes back clamped
         at its domain ends; a closed direction stays closed.
         """
-        return _wrap(self._s.elevate_degree(self._direction(direction), as_int(times, "times")))
+        if self._NDIR == 1 and times is None and u is None:
+            times = 1
+        out = self
+        for d, x in self._by_direction("elevate_degree", times, (u, v, w)):
+            out = _wrap(out._s.elevate_degree(d, as_int(x, "times" if times is not None else _NAMES[d])))
+        return out
 
-    def split(self, direction=None, value=None):
-        """Split at ``value`` (strictly inside the domain of ``direction``) into two
-        splines over ``[lo, value]`` and ``[value, hi]``, clamped there."""
-        if value is None:
-            raise TypeError("split needs a value")
-        a, b = self._s.split(self._direction(direction), float(as_float_array(value, "value")))
+    def split(self, value=None, /, *, u=None, v=None, w=None):
+        """Split at a parameter strictly inside the domain into two splines over
+        ``[lo, value]`` and ``[value, hi]``, clamped there: ``curve.split(0.3)``,
+        ``solid.split(u=0.3)`` (one direction per call)."""
+        ((d, x),) = self._by_direction("split", value, (u, v, w), exactly_one=True)
+        a, b = self._s.split(d, float(as_float_array(x, "value" if value is not None else _NAMES[d])))
         return _wrap(a), _wrap(b)
 
-    def restrict(self, domain):
-        """The part of the spline over a sub-domain.
-
-        ``domain`` is ``(lo, hi)`` for a curve, else one ``(lo, hi)`` or None per
-        direction. The parametrisation is kept (no renormalisation).
-        """
-        nd = self._NDIR
-        items = [domain] if nd == 1 else list(domain)
-        if len(items) != nd:
-            raise ValueError(f"domain must have one (lo, hi) or None per direction ({nd}), got {len(items)}")
-        bounds = []
-        for d, b in enumerate(items):
-            if b is None:
-                bounds.append(None)
-                continue
-            arr = as_float_array(b, "domain")
+    def restrict(self, domain=None, /, *, u=None, v=None, w=None):
+        """The part of the spline over a sub-domain, per direction:
+        ``curve.restrict((0.2, 0.8))``, ``solid.restrict(u=(0.2, 0.8), w=(0.0, 0.5))``;
+        the directions not given are kept whole. The parametrisation is kept (no
+        renormalisation)."""
+        bounds = [None] * self._NDIR
+        for d, b in self._by_direction("restrict", domain, (u, v, w)):
+            name = "domain" if domain is not None else _NAMES[d]
+            arr = as_float_array(b, name)
             if arr.shape != (2,):
-                raise ValueError(f"domain entries must be (lo, hi) pairs, got shape {arr.shape} for direction {_NAMES[d]}")
-            bounds.append((float(arr[0]), float(arr[1])))
+                raise ValueError(f"{name} must be a (lo, hi) pair, got shape {arr.shape}")
+            bounds[d] = (float(arr[0]), float(arr[1]))
         return _wrap(self._s.restrict(bounds))
 
-    def reverse(self, direction=None):
-        """The same geometry traversed backwards in ``direction``: ``r'(u) = r(lo + hi - u)``."""
-        return _wrap(self._s.reverse(self._direction(direction)))
+    def reverse(self, *, u=None, v=None, w=None):
+        """The same geometry traversed backwards, ``r'(u) = r(lo + hi - u)``:
+        ``curve.reverse()``, ``solid.reverse(u=True)``, ``solid.reverse(u=True, w=True)``."""
+        if self._NDIR == 1 and u is None and v is None and w is None:
+            u = True
+        out = self
+        for d, flag in self._by_direction("reverse", None, (u, v, w)):
+            if as_bool(flag, _NAMES[d]):
+                out = _wrap(out._s.reverse(d))
+        return out
 
     def swap(self, d1, d2):
-        """Exchange two parametric directions (their knots, degrees and net axes)."""
+        """Exchange two parametric directions ("u", "v", "w"): their knots, degrees and net axes."""
         return _wrap(self._s.swap(self._direction(d1), self._direction(d2)))
 
     def clamped(self):
@@ -421,16 +483,20 @@ class _TensorProduct:
         return _wrap(self._s.affine(r.ravel().tolist(), (c - r @ c).tolist()))
 
     # ----- extraction ---------------------------------------------------------
-    def iso(self, direction, value):
-        """The exact spline with ``direction`` fixed at ``value``: a surface of a
-        solid, a curve of a surface (the net contracted with the basis at ``value``)."""
-        return _wrap(self._s.iso(self._direction(direction), float(as_float_array(value, "value"))))
+    def iso(self, *, u=None, v=None, w=None):
+        """The exact spline with one direction fixed: ``solid.iso(u=0.5)`` is a
+        surface in (v, w), ``surface.iso(v=0.2)`` a curve in u (the net
+        contracted with the basis at the value). A curve has none: evaluate it."""
+        if self._NDIR == 1:
+            raise TypeError("a BSplineCurve has no iso-curves: evaluate it at the parameter instead")
+        ((d, x),) = self._by_direction("iso", None, (u, v, w), exactly_one=True)
+        return _wrap(self._s.iso(d, float(as_float_array(x, _NAMES[d]))))
 
     def boundary(self):
         """The boundary as exact splines, in the order u0, u1, v0, v1, w0, w1:
         six ``BSplineSurface`` faces of a solid, four ``BSplineCurve`` edges of a surface.
 
-        Face ``u0`` is ``iso("u", u_lo)``, parametrised by the remaining directions in order."""
+        Face ``u0`` is ``iso(u=u_lo)``, parametrised by the remaining directions in order."""
         return [_wrap(f) for f in self._s.boundary()]
 
 
@@ -626,9 +692,10 @@ class BSplineSolid(_TensorProduct):
         """The centre of mass of the solid of unit density (same quadrature as :meth:`volume`)."""
         return np.array(self._s.volume_centroid()[1])
 
-    def quadrature(self, points_per_span=None):
-        """A composite Gauss rule over the solid: ``(params, points, weights)`` with
-        weights ``w_gauss |det J|``, so that ``sum f(points) * weights`` integrates f.
+    def quadrature(self, points_per_span=None) -> Quadrature:
+        """A composite Gauss rule over the solid: a :class:`Quadrature`
+        ``(params, points, weights)`` with weights ``w_gauss |det J|``, so that
+        ``sum f(points) * weights`` integrates f.
 
         ``points_per_span``: one count or one per direction; default ``2 p + 1``
         per direction (plus 6 for a rational solid)."""
@@ -639,12 +706,13 @@ class BSplineSolid(_TensorProduct):
             nq = [as_int(k, "points_per_span", minimum=0) for k in np.broadcast_to(np.asarray(points_per_span, dtype=object), (3,))]
             if min(nq) < 1:
                 raise ValueError(f"points_per_span must be at least 1, got {nq}")
-        return self._s.quadrature(nq)
+        return Quadrature(*self._s.quadrature(nq))
 
     def integrate(self, f, points_per_span=None):
         """The integral of ``f`` over the solid: ``f`` takes points of shape (N, 3)
         and returns (N,) or (N, k) values (vectorised, called once)."""
-        _, pts, w = self.quadrature(points_per_span)
+        rule = self.quadrature(points_per_span)
+        pts, w = rule.points, rule.weights
         vals = np.asarray(f(pts), dtype=float)
         if vals.shape[:1] != (len(w),):
             raise ValueError(f"f must return one value (or row) per point, got shape {vals.shape} for {len(w)} points")
@@ -668,19 +736,17 @@ class BSplineSolid(_TensorProduct):
         """True when no knot-span cell is folded (see :meth:`validity_report`)."""
         return self.validity_report().valid
 
-    def invert(self, points, tol=None):
+    def invert(self, points, tol=None) -> Inversion:
         """Parameters of physical points, by Newton's method from the nearest
         samples of a grid (4 per knot span), kept inside the domain.
 
         Returns
         -------
-        params : ndarray (..., 3)
-            The parameters found; for a point outside the solid, those of the
-            closest point the iteration reached.
-        converged : ndarray (...,) of bool
-            ``|r(params) - point| <= tol``.
-        distance : ndarray (...,)
-            ``|r(params) - point|``.
+        Inversion
+            ``params`` (..., 3): the parameters found; for a point outside the
+            solid, those of the closest point the iteration reached.
+            ``converged`` (...,) bool: ``|r(params) - point| <= tol``.
+            ``distance`` (...,): ``|r(params) - point|``.
 
         ``tol`` defaults to ``1e-12`` times the size of the control net."""
         pts = as_float_array(points, "points")
@@ -690,11 +756,11 @@ class BSplineSolid(_TensorProduct):
         if tol is None:
             tol = 1e-12 * max(1.0, float(np.abs(self.control_points).max()))
         params, conv, dist = self._s.invert(pts.reshape(-1, 3), float(tol))
-        return params.reshape(*lead, 3), np.array(conv, dtype=bool).reshape(lead), dist.reshape(lead)
+        return Inversion(params.reshape(*lead, 3), np.array(conv, dtype=bool).reshape(lead), dist.reshape(lead))
 
     def contains(self, points, tol=None) -> np.ndarray:
         """Whether each point lies in the solid (boundary included): inversion converges."""
-        return self.invert(points, tol)[1]
+        return self.invert(points, tol).converged
 
     def edges(self):
         """The twelve boundary curves: four along u (at (v, w) = (v0, w0), (v1, w0),
@@ -707,13 +773,14 @@ class BSplineSolid(_TensorProduct):
             for bv in (blo, bhi):
                 for av in (alo, ahi):
                     # fix b first, then a (its index drops by one if a > b)
-                    surf = self.iso(b, bv)
-                    out.append(surf.iso(a if a < b else a - 1, av))
+                    surf = self._s.iso(b, bv)
+                    out.append(_wrap(surf.iso(a if a < b else a - 1, av)))
         return out
 
 
 def basis(degree, knots, index, t, deriv=0):
-    """The ``index``-th B-spline basis function (or a derivative) at ``t``.
+    """The ``index``-th B-spline basis function (or a derivative) at ``t``;
+    several functions at once for an array of indices.
 
     Mathematica's ``BSplineBasis[{degree, knots}, index, t]``: ``index`` counts
     from 0, there are ``len(knots) - degree - 1`` functions, each is zero
@@ -727,14 +794,17 @@ def basis(degree, knots, index, t, deriv=0):
     knots : sequence of float
         Non-decreasing; end values repeated at most ``degree + 1`` times,
         interior ones at most ``degree`` times.
-    index : int
+    index : int or array_like of int
+        Counts from 0.
     t : float or array_like
     deriv : int, default 0
         Derivative order (from the right at interior knots).
 
     Returns
     -------
-    float or ndarray of the shape of ``t``
+    float or ndarray
+        Of shape ``index.shape + t.shape``: ``basis(p, U, [0, 1, 2], t)[j]``
+        is the function ``j`` at every ``t`` (a float for one index and one ``t``).
 
     Examples
     --------
@@ -744,13 +814,19 @@ def basis(degree, knots, index, t, deriv=0):
     array([0.125, 0.75 , 0.125])
     >>> bsolid.basis(2, U, 4, 3.0)
     1.0
+    >>> bsolid.basis(2, U, range(5), 1.5)  # all five functions: they sum to 1
+    array([0.   , 0.125, 0.75 , 0.125, 0.   ])
     """
     degree = as_int(degree, "degree")
-    index = as_int(index, "index")
     deriv = as_int(deriv, "deriv")
     k = as_float_array(knots, "knots")
     if k.ndim != 1:
         raise ValueError(f"knots must be a flat sequence of numbers, got shape {k.shape}")
     ta = as_float_array(t, "t")
-    out = _core.basis_function(degree, k.tolist(), index, ta.ravel(), deriv).reshape(ta.shape)
-    return float(out) if out.ndim == 0 else out
+    idx = np.asarray(index, dtype=object)
+    if idx.ndim == 0:
+        out = _core.basis_function(degree, k.tolist(), as_int(index, "index"), ta.ravel(), deriv).reshape(ta.shape)
+        return float(out) if out.ndim == 0 else out
+    flat = [as_int(i, f"index[{j}]") for j, i in enumerate(idx.ravel())]
+    rows = [_core.basis_function(degree, k.tolist(), i, ta.ravel(), deriv) for i in flat]
+    return np.array(rows, dtype=np.float64).reshape(idx.shape + ta.shape)

@@ -226,19 +226,19 @@ pub fn cylinder(
 /// # Errors
 /// `0 <= inner_minor < minor < major` broken, or a bad angle.
 pub fn torus(major: f64, minor: f64, inner_minor: f64, angle: f64) -> Result<TensorSpline> {
-    positive("major_radius", major)?;
-    positive("minor_radius", minor)?;
+    positive("radius", major)?;
+    positive("tube_radius", minor)?;
     if !(minor < major) {
         return Err(Error::Invalid {
-            param: "minor_radius".into(),
-            message: format!("must be smaller than major_radius = {major}, got {minor}"),
+            param: "tube_radius".into(),
+            message: format!("must be smaller than radius = {major}, got {minor}"),
         });
     }
     if !(inner_minor >= 0.0 && inner_minor < minor) {
         return Err(Error::Invalid {
-            param: "inner_minor_radius".into(),
+            param: "inner_tube_radius".into(),
             message: format!(
-                "must satisfy 0 <= inner_minor_radius < minor_radius = {minor}, got {inner_minor}"
+                "must satisfy 0 <= inner_tube_radius < tube_radius = {minor}, got {inner_minor}"
             ),
         });
     }
