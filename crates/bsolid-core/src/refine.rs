@@ -35,6 +35,82 @@ fn lerp_acc(dst: &mut [f64], a: f64, y: &[f64]) {
     }
 }
 
+/// Buffers of [`blossom_terms`], kept between calls.
+#[derive(Default)]
+struct BlossomWork {
+    knots: Vec<Vec<f64>>,
+    spans: Vec<usize>,
+    next: Vec<(usize, f64)>,
+}
+
+/// The blossom at the sorted `xs` (`p` values) of a curve of degree `p`
+/// over `knots`, as its non-zero coefficients `(control point, value)` in
+/// `terms`: the coefficient of the refinement by the sorted `extra` in which
+/// `xs` are consecutive knots. Boehm's single insertions, followed back
+/// from that one coefficient to the curve's own: each step maps a
+/// coefficient to itself, its left neighbour or a convex combination of the
+/// two, so the cost is the insertions' knot copies and one term per
+/// insertion, not a window of control points.
+fn blossom_terms(
+    knots: &[f64],
+    p: usize,
+    extra: &[f64],
+    xs: &[f64],
+    work: &mut BlossomWork,
+    terms: &mut Vec<(usize, f64)>,
+) {
+    let e = extra.len();
+    work.knots.resize_with(e + 1, Vec::new);
+    work.spans.clear();
+    work.knots[0].clear();
+    work.knots[0].extend_from_slice(knots);
+    for (i, &x) in extra.iter().enumerate() {
+        let (done, rest) = work.knots.split_at_mut(i + 1);
+        let u = &done[i];
+        // the span of `x`, after the copies of an existing knot equal to it
+        let k = crate::knots::find_span(u, u.len() - p - 1, p, x);
+        work.spans.push(k);
+        let v = &mut rest[0];
+        v.clear();
+        v.extend_from_slice(&u[..=k]);
+        v.push(x);
+        v.extend_from_slice(&u[k + 1..]);
+    }
+    // the arguments' place in the refinement: the copies of the smallest are
+    // the last ones of its value (the very last knot is no control point's
+    // inner knot)
+    let u = &work.knots[e];
+    let n = u.len() - p - 1;
+    let v0 = xs[0];
+    let last = u.partition_point(|&k| k <= v0) - 1;
+    let c0 = xs.iter().take_while(|&&y| y == v0).count();
+    let ell = (last - c0).min(n - 1);
+    debug_assert_eq!(&u[ell + 1..=ell + p], xs);
+    terms.clear();
+    terms.push((ell, 1.0));
+    for i in (0..e).rev() {
+        let (u, k, x) = (&work.knots[i], work.spans[i], extra[i]);
+        work.next.clear();
+        let mut push = |idx: usize, c: f64| match work.next.last_mut() {
+            Some(last) if last.0 == idx => last.1 += c,
+            _ => work.next.push((idx, c)),
+        };
+        // coefficients in increasing order map to increasing ones
+        for &(j, c) in terms.iter() {
+            if j + p <= k {
+                push(j, c);
+            } else if j > k {
+                push(j - 1, c);
+            } else {
+                let a = (x - u[j]) / (u[j + p] - u[j]);
+                push(j - 1, (1.0 - a) * c);
+                push(j, a * c);
+            }
+        }
+        std::mem::swap(terms, &mut work.next);
+    }
+}
+
 impl FatCurve {
     pub fn n(&self) -> usize {
         self.pts.len() / self.l
@@ -159,9 +235,11 @@ impl FatCurve {
     /// (Lyche & Mørken, *Spline Methods*, the degree-elevation theorem; Cohen,
     /// Lyche & Schumaker 1985). Each blossom value is the coefficient of the
     /// curve on a refinement of its own knots in which those `p` arguments are
-    /// consecutive knots, so it is computed by Boehm knot insertion on a
-    /// window of `O(p)` control points: every step is a convex combination, so
-    /// the raised net is accurate to rounding for any knot spacing. Piegl &
+    /// consecutive knots, so it is computed by Boehm knot insertion
+    /// (`blossom_terms`, at most a few knots, followed back to the curve's
+    /// own coefficients): every step is a convex combination, so the raised
+    /// net is accurate to rounding for any knot spacing. One raise costs
+    /// `O(p^2)` per new control point. Piegl &
     /// Tiller's A5.9 (Bézier extraction, elevation, then knot removal) was used
     /// before; its removal step divides by ratios of span lengths and lost up
     /// to 6e6 (relative) for knots 1e-8 apart at degree 8.
@@ -214,6 +292,8 @@ impl FatCurve {
         let mut acc: Vec<f64> = Vec::new();
         let mut xs: Vec<f64> = Vec::with_capacity(p);
         let mut extra: Vec<f64> = Vec::with_capacity(p);
+        let mut work = BlossomWork::default();
+        let mut terms: Vec<(usize, f64)> = Vec::new();
         for j in 0..n_new {
             let args = &s[j + 1..=j + q];
             // the window of old control points every blossom of this row needs
@@ -223,43 +303,35 @@ impl FatCurve {
             acc.clear();
             acc.resize(w, 0.0);
             for skip in 0..q {
-                xs.clear();
-                xs.extend(
-                    args.iter()
-                        .enumerate()
-                        .filter(|&(i, _)| i != skip)
-                        .map(|(_, &x)| x),
-                );
-                // the values to insert: each value's copies beyond the old ones
-                extra.clear();
-                let mut i = 0;
-                while i < xs.len() {
-                    let v = xs[i];
-                    let count = xs[i..].iter().take_while(|&&y| y == v).count();
-                    extra.extend(std::iter::repeat_n(v, count.saturating_sub(mult(v))));
-                    i += count;
+                // dropping either of two equal arguments gives the same blossom
+                if skip == 0 || args[skip] != args[skip - 1] {
+                    xs.clear();
+                    xs.extend(
+                        args.iter()
+                            .enumerate()
+                            .filter(|&(i, _)| i != skip)
+                            .map(|(_, &x)| x),
+                    );
+                    // the values to insert: each value's copies beyond the old ones
+                    extra.clear();
+                    let mut i = 0;
+                    while i < xs.len() {
+                        let v = xs[i];
+                        let count = xs[i..].iter().take_while(|&&y| y == v).count();
+                        extra.extend(std::iter::repeat_n(v, count.saturating_sub(mult(v))));
+                        i += count;
+                    }
+                    blossom_terms(
+                        &knots[lo..=hi + p + 1],
+                        p,
+                        &extra,
+                        &xs,
+                        &mut work,
+                        &mut terms,
+                    );
                 }
-                let mut eye = vec![0.0; w * w];
-                for k in 0..w {
-                    eye[k * w + k] = 1.0;
-                }
-                let window = FatCurve {
-                    p,
-                    knots: knots[lo..=hi + p + 1].to_vec(),
-                    pts: eye,
-                    l: w,
-                };
-                let r = window.refine(&extra);
-                // the arguments are consecutive knots of the refinement, the
-                // copies of the smallest being the last ones of its value (the
-                // very last knot is no control point's inner knot)
-                let v0 = xs[0];
-                let last = r.knots.partition_point(|&k| k <= v0) - 1;
-                let c0 = xs.iter().take_while(|&&y| y == v0).count();
-                let ell = (last - c0).min(r.n() - 1);
-                debug_assert_eq!(&r.knots[ell + 1..=ell + p], &xs[..]);
-                for (a, &b) in acc.iter_mut().zip(r.row(ell)) {
-                    *a += b;
+                for &(k, v) in &terms {
+                    acc[k] += v;
                 }
             }
             let inv = 1.0 / q as f64;
