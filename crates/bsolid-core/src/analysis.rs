@@ -15,11 +15,10 @@ use crate::tensor::{Direction, TensorSpline};
 /// [`Error::OutOfMemory`] when the `2 n` values cannot be allocated.
 pub fn gauss_legendre(n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     if n > MAX_GAUSS_POINTS {
-        return Err(Error::Invalid {
+        return Err(Error::AboveMaximum {
             param: "points_per_span".into(),
-            message: format!(
-                "must be at most {MAX_GAUSS_POINTS} (a Gauss rule of n points is exact for degree 2n - 1), got {n}"
-            ),
+            max: MAX_GAUSS_POINTS as i64,
+            value: n.try_into().unwrap_or(i64::MAX),
         });
     }
     let mut x = try_filled(n, 0.0)?;
@@ -143,14 +142,13 @@ impl Rule {
 }
 
 impl TensorSpline {
-    fn require_solid(&self, what: &str) -> Result<()> {
+    fn require_solid(&self, what: &'static str) -> Result<()> {
         if self.ndir != 3 || self.dim != 3 {
-            return Err(Error::Invalid {
-                param: what.into(),
-                message: format!(
-                    "needs a solid in 3-D, got {} direction(s) in dimension {}",
-                    self.ndir, self.dim
-                ),
+            return Err(Error::NeedsKind {
+                op: what,
+                expected: "a solid in 3-D",
+                ndir: self.ndir,
+                dim: self.dim,
             });
         }
         Ok(())
@@ -200,10 +198,11 @@ impl TensorSpline {
     /// the Jacobians and points on its grid (`param` names the argument that
     /// sets `nq` in messages).
     fn rule(&self, nq: [usize; 3], param: &str) -> Result<Rule> {
-        if nq.contains(&0) {
-            return Err(Error::Invalid {
-                param: param.into(),
-                message: format!("must be at least 1 per direction, got {nq:?}"),
+        if let Some(d) = nq.iter().position(|&q| q == 0) {
+            return Err(Error::BelowMinimum {
+                param: format!("{param} ({})", crate::error::Dir::of(3, d)),
+                min: 1,
+                value: 0,
             });
         }
         // the size first (the Gauss rules themselves are 2 nq values each)
@@ -336,9 +335,10 @@ impl TensorSpline {
     pub fn cell_jacobians(&self, k: usize) -> Result<Vec<CellJacobian>> {
         self.require_solid("validity_report")?;
         if k == 0 {
-            return Err(Error::Invalid {
+            return Err(Error::BelowMinimum {
                 param: "samples".into(),
-                message: "must be at least 1, got 0".into(),
+                min: 1,
+                value: 0,
             });
         }
         let per = k.saturating_add(3);
@@ -449,16 +449,17 @@ impl TensorSpline {
     pub fn invert(&self, points: &[f64], tol: f64) -> Result<Vec<Inversion>> {
         self.require_solid("invert")?;
         if !points.len().is_multiple_of(3) {
-            return Err(Error::Invalid {
+            return Err(Error::ValuesPerPoint {
                 param: "points".into(),
-                message: format!("must have 3 values per point, got {} values", points.len()),
+                per: 3,
+                got: points.len(),
             });
         }
         crate::error::check_finite("points", points, &[points.len() / 3, 3])?;
         if !(tol > 0.0 && tol.is_finite()) {
-            return Err(Error::Invalid {
+            return Err(Error::NotPositive {
                 param: "tol".into(),
-                message: format!("must be positive, got {tol}"),
+                value: tol,
             });
         }
         let starts = Starts::new(self)?;

@@ -299,11 +299,11 @@ pub fn basis_function(
 ) -> Result<Vec<f64>> {
     if degree < 0 {
         return Err(Error::NegativeDegree {
-            dir: String::new(),
+            dir: crate::error::Dir::Bare,
             degree,
         });
     }
-    crate::limits::check_degree("", degree)?;
+    crate::limits::check_degree(crate::error::Dir::Bare, degree)?;
     if deriv < 0 {
         return Err(Error::Deriv {
             reason: "must be a non-negative integer".into(),
@@ -312,13 +312,10 @@ pub fn basis_function(
     }
     let p = degree as usize;
     if knots.len() < p + 2 {
-        return Err(Error::Invalid {
-            param: "knots".into(),
-            message: format!(
-                "of degree {p} must have at least degree + 2 = {} entries, got {}",
-                p + 2,
-                knots.len()
-            ),
+        return Err(Error::TooFewKnots {
+            degree: p,
+            needed: p + 2,
+            got: knots.len(),
         });
     }
     let n = knots.len() - p - 1;
@@ -330,7 +327,7 @@ pub fn basis_function(
             value: index,
         });
     }
-    validate("", knots, n, p)?;
+    validate(crate::error::Dir::Bare, knots, n, p)?;
     check_finite("t", t, &[t.len()])?;
     let nd = deriv as usize;
     let (first, last) = (knots[0], knots[knots.len() - 1]);

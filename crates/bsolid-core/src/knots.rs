@@ -7,7 +7,7 @@
 //! `n + p` points, so it has `n + 2p + 1` knots whose spacing repeats with
 //! period `n`.
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, Dir, Error, Result};
 
 /// Checks a knot vector for `n` control points of degree `degree`.
 ///
@@ -17,37 +17,41 @@ use crate::error::{check_finite, Error, Result};
 /// first and the last knot value repeated at
 /// most `degree + 1` times, any other value at most `max(degree, 1)` times.
 ///
-/// `dir` prefixes every message (e.g. `"v-direction "`, or `""`).
+/// `dir` is the direction the messages name ([`Dir`]).
 ///
 /// # Errors
 /// [`Error::KnotCount`], [`Error::NonFinite`], [`Error::DecreasingKnots`],
-/// [`Error::EmptyDomain`] or [`Error::Multiplicity`], naming the first rule broken.
+/// [`Error::EmptyDomain`], [`Error::KnotWidth`] or [`Error::Multiplicity`],
+/// naming the first rule broken.
 ///
 /// # Examples
 /// ```
-/// use bsolid_core::knots::validate;
-/// assert!(validate("", &[0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 3.0], 5, 2).is_ok());
-/// let err = validate("u-direction ", &[0.0, 0.0, 1.0, 1.0], 3, 2).unwrap_err();
+/// use bsolid_core::{knots::validate, Dir};
+/// assert!(validate(Dir::Bare, &[0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 3.0], 5, 2).is_ok());
+/// let err = validate(Dir::of(3, 0), &[0.0, 0.0, 1.0, 1.0], 3, 2).unwrap_err();
 /// assert_eq!(err.to_string(),
 ///     "u-direction has 3 control points and degree 2, so it needs 6 knots, got 4");
+/// let err = validate(Dir::of(1, 0), &[0.0, 0.0, 1.0, 1.0], 3, 2).unwrap_err();
+/// assert_eq!(err.to_string(),
+///     "the curve has 3 control points and degree 2, so it needs 6 knots, got 4");
 /// ```
-pub fn validate(dir: &str, knots: &[f64], n: usize, degree: usize) -> Result<()> {
+pub fn validate(dir: Dir, knots: &[f64], n: usize, degree: usize) -> Result<()> {
     let expected = n + degree + 1;
     if knots.len() != expected {
         return Err(Error::KnotCount {
-            dir: dir.to_string(),
+            dir,
             n,
             degree,
             expected,
             got: knots.len(),
         });
     }
-    check_finite(&format!("{dir}knots"), knots, &[knots.len()])?;
+    check_finite(&format!("{}knots", dir.attr()), knots, &[knots.len()])?;
     for (index, pair) in knots.windows(2).enumerate() {
         // Written so that NaN fails (already excluded above, but keep the habit).
         if !(pair[0] <= pair[1]) {
             return Err(Error::DecreasingKnots {
-                dir: dir.to_string(),
+                dir,
                 index,
                 a: pair[0],
                 b: pair[1],
@@ -57,7 +61,7 @@ pub fn validate(dir: &str, knots: &[f64], n: usize, degree: usize) -> Result<()>
     let (lo, hi) = (knots[degree], knots[n]);
     if !(lo < hi) {
         return Err(Error::EmptyDomain {
-            dir: dir.to_string(),
+            dir,
             lo_index: degree,
             hi_index: n,
             lo,
@@ -66,14 +70,7 @@ pub fn validate(dir: &str, knots: &[f64], n: usize, degree: usize) -> Result<()>
     }
     let (first, last) = (knots[0], knots[knots.len() - 1]);
     if !(last - first).is_finite() {
-        return Err(Error::Invalid {
-            param: format!("{dir}knots"),
-            message: format!(
-                "must span a finite width, but {} - {} overflows float64",
-                crate::error::Num(last),
-                crate::error::Num(first)
-            ),
-        });
+        return Err(Error::KnotWidth { dir, first, last });
     }
     let first = knots[0];
     let last = knots[knots.len() - 1];
@@ -89,7 +86,7 @@ pub fn validate(dir: &str, knots: &[f64], n: usize, degree: usize) -> Result<()>
         let max = if end { degree + 1 } else { degree.max(1) };
         if multiplicity > max {
             return Err(Error::Multiplicity {
-                dir: dir.to_string(),
+                dir,
                 value,
                 multiplicity,
                 place: if end { "end" } else { "interior" },
@@ -112,7 +109,7 @@ pub fn validate(dir: &str, knots: &[f64], n: usize, degree: usize) -> Result<()>
 ///
 /// # Errors
 /// Everything [`validate`] reports, and [`Error::NotPeriodic`].
-pub fn validate_periodic(dir: &str, knots: &[f64], n: usize, degree: usize) -> Result<()> {
+pub fn validate_periodic(dir: Dir, knots: &[f64], n: usize, degree: usize) -> Result<()> {
     validate(dir, knots, n + degree, degree)?;
     let period = knots[n + degree] - knots[degree];
     let tol = 1e-12 * period;
@@ -121,7 +118,7 @@ pub fn validate_periodic(dir: &str, knots: &[f64], n: usize, degree: usize) -> R
         let d2 = knots[i + n + 1] - knots[i + n];
         if !((d1 - d2).abs() <= tol) {
             return Err(Error::NotPeriodic {
-                dir: dir.to_string(),
+                dir,
                 i,
                 d1,
                 i2: i + n,
@@ -169,17 +166,17 @@ pub fn periodic_uniform(n: usize, degree: usize) -> Vec<f64> {
 fn check_counts(n: i64, degree: i64) -> Result<(usize, usize)> {
     if degree < 0 {
         return Err(Error::NegativeDegree {
-            dir: String::new(),
+            dir: Dir::Bare,
             degree,
         });
     }
-    crate::limits::check_degree("", degree)?;
+    crate::limits::check_degree(Dir::Bare, degree)?;
     if n > 0 {
         crate::limits::check("n", "the knot vector", &[n as usize, 2], 8)?;
     }
     if n < degree + 1 {
         return Err(Error::DegreeTooHigh {
-            dir: String::new(),
+            dir: Dir::Bare,
             degree,
             needed: degree + 1,
             n: n.max(0) as usize,
@@ -210,9 +207,9 @@ pub fn generate(n: i64, degree: i64, closed: bool) -> Result<Vec<f64>> {
 pub fn check(knots: &[f64], n: i64, degree: i64, closed: bool) -> Result<()> {
     let (n, p) = check_counts(n, degree)?;
     if closed {
-        validate_periodic("", knots, n, p)
+        validate_periodic(Dir::Bare, knots, n, p)
     } else {
-        validate("", knots, n, p)
+        validate(Dir::Bare, knots, n, p)
     }
 }
 
@@ -261,7 +258,7 @@ mod tests {
 
     #[test]
     fn each_rule_is_reported() {
-        let e = |k: &[f64], n, p| validate("", k, n, p).unwrap_err().to_string();
+        let e = |k: &[f64], n, p| validate(Dir::Bare, k, n, p).unwrap_err().to_string();
         assert!(e(&[0.0, 0.0, 1.0], 2, 1).contains("needs 4 knots, got 3"));
         assert!(
             e(&[0.0, f64::NAN, 1.0, 1.0], 2, 1).contains("knots must be finite, got NaN at [1]")
@@ -277,8 +274,8 @@ mod tests {
     fn generated_vectors_are_valid() {
         for p in 0..5 {
             for n in p + 1..p + 8 {
-                validate("", &clamped_uniform(n, p), n, p).unwrap();
-                validate_periodic("", &periodic_uniform(n, p), n, p).unwrap();
+                validate(Dir::Bare, &clamped_uniform(n, p), n, p).unwrap();
+                validate_periodic(Dir::Bare, &periodic_uniform(n, p), n, p).unwrap();
             }
         }
     }
@@ -287,11 +284,11 @@ mod tests {
     fn non_periodic_knots_are_rejected() {
         let mut k = periodic_uniform(4, 2);
         k[0] -= 0.1;
-        let msg = validate_periodic("u-direction ", &k, 4, 2)
+        let msg = validate_periodic(Dir::of(2, 0), &k, 4, 2)
             .unwrap_err()
             .to_string();
         assert!(
-            msg.starts_with("u-direction knots of a closed direction must be periodic"),
+            msg.starts_with("u-direction is closed, so its knots must be periodic"),
             "{msg}"
         );
     }

@@ -30,5 +30,5 @@ pub mod shapes;
 pub mod simd;
 pub mod tensor;
 
-pub use error::{Error, Result};
+pub use error::{Dir, Error, Result};
 pub use tensor::{Direction, SplineInput, TensorSpline};

@@ -11,7 +11,7 @@
 //! `bsolid.set_limits(max_bytes=...)` or the `BSOLID_MAX_BYTES` environment
 //! variable); docs/limits.md lists it.
 
-use crate::error::{Error, Result};
+use crate::error::{Dir, Error, Result};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
@@ -19,15 +19,17 @@ use std::sync::OnceLock;
 /// elevation and the file format (whose readers refuse more).
 pub const MAX_DEGREE: usize = 64;
 
-/// Checks a degree against [`MAX_DEGREE`]; `dir` prefixes the message.
+/// Checks a degree against [`MAX_DEGREE`]; `dir` is the direction the
+/// message names.
 ///
 /// # Errors
-/// [`Error::Invalid`] naming `degree` above the maximum.
-pub fn check_degree(dir: &str, degree: i64) -> Result<()> {
+/// [`Error::DegreeAboveMax`] above the maximum.
+pub fn check_degree(dir: Dir, degree: i64) -> Result<()> {
     if degree > MAX_DEGREE as i64 {
-        return Err(Error::Invalid {
-            param: format!("{dir}degree"),
-            message: format!("must be at most {MAX_DEGREE}, got {degree}"),
+        return Err(Error::DegreeAboveMax {
+            dir,
+            degree,
+            max: MAX_DEGREE,
         });
     }
     Ok(())

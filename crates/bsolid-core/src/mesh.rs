@@ -353,24 +353,37 @@ pub fn grid_mesh(
     tol: Option<f64>,
 ) -> Result<GridMesh> {
     let nd = shape.len();
-    if !(2..=3).contains(&nd) || shape.iter().any(|&m| m < 2) || closed.len() != nd || dim == 0 {
-        return Err(Error::Invalid {
+    if !(2..=3).contains(&nd) || shape.iter().any(|&m| m < 2) {
+        return Err(Error::Shape {
             param: "grid".into(),
-            message: format!(
-                "must have 2 or 3 axes of at least 2 points and one closed flag per axis, got shape {} with {} flags",
-                crate::error::fmt_shape(shape),
-                closed.len()
-            ),
+            expected: "2 or 3 axes of at least 2 points each".into(),
+            got: shape.to_vec(),
         });
     }
-    if shape.iter().try_fold(dim, |a, &m| a.checked_mul(m)) != Some(grid.len()) {
-        return Err(Error::Invalid {
+    if closed.len() != nd {
+        return Err(Error::PerDirection {
+            param: "closed".into(),
+            item: "flag",
+            ndir: nd,
+            got: closed.len(),
+        });
+    }
+    if dim == 0 {
+        return Err(Error::BelowMinimum {
+            param: "dim".into(),
+            min: 1,
+            value: 0,
+        });
+    }
+    let expected = shape.iter().try_fold(dim, |a, &m| a.checked_mul(m));
+    if expected != Some(grid.len()) {
+        let mut full = shape.to_vec();
+        full.push(dim);
+        return Err(Error::DataLength {
             param: "grid".into(),
-            message: format!(
-                "must hold {} points of {dim} coordinates, got {} numbers",
-                crate::error::fmt_shape(shape),
-                grid.len()
-            ),
+            shape: full,
+            expected: expected.unwrap_or(usize::MAX),
+            got: grid.len(),
         });
     }
     if let Some(i) = grid.iter().position(|x| !x.is_finite()) {
@@ -382,12 +395,9 @@ pub fn grid_mesh(
     }
     if let Some(t) = tol {
         if !(t >= 0.0 && t.is_finite()) {
-            return Err(Error::Invalid {
+            return Err(Error::Negative {
                 param: "tol".into(),
-                message: format!(
-                    "must be finite and at least 0, got {}",
-                    crate::error::Num(t)
-                ),
+                value: t,
             });
         }
     }
@@ -779,16 +789,18 @@ pub fn sample_parameters(
 ) -> Result<Vec<f64>> {
     let (lo, hi) = dir.domain();
     if per_span == Some(0) {
-        return Err(Error::Invalid {
+        return Err(Error::BelowMinimum {
             param: "per_span".into(),
-            message: "must be at least 1, got 0".into(),
+            min: 1,
+            value: 0,
         });
     }
     if let Some(n) = count {
         if n < 2 {
-            return Err(Error::Invalid {
+            return Err(Error::BelowMinimum {
                 param: "plot_points".into(),
-                message: format!("must be at least 2 per direction, got {n}"),
+                min: 2,
+                value: n.try_into().unwrap_or(i64::MAX),
             });
         }
         crate::limits::check("plot_points", "the sample parameters", &[n], 8)?;
@@ -851,19 +863,19 @@ impl TensorSpline {
     /// A curve, or a bad count.
     pub fn mesh(&self, counts: &[Option<usize>], per_span: Option<usize>) -> Result<SplineMesh> {
         if self.ndir < 2 {
-            return Err(Error::Invalid {
-                param: "mesh".into(),
-                message: "needs a surface or a solid; sample a curve instead".into(),
+            return Err(Error::NeedsKind {
+                op: "mesh",
+                expected: "a surface or a solid",
+                ndir: self.ndir,
+                dim: self.dim,
             });
         }
         if counts.len() != self.ndir {
-            return Err(Error::Invalid {
+            return Err(Error::PerDirection {
                 param: "plot_points".into(),
-                message: format!(
-                    "must have one count per direction ({}), got {}",
-                    self.ndir,
-                    counts.len()
-                ),
+                item: "count",
+                ndir: self.ndir,
+                got: counts.len(),
             });
         }
         let samples: Vec<Vec<f64>> = self
@@ -1055,8 +1067,14 @@ mod tests {
         );
         assert!(err(grid_mesh(&g, &[2, 2, 1], 3, &[false; 3], None))
             .starts_with("grid must have 2 or 3 axes"));
-        assert!(err(grid_mesh(&g[..9], &[2, 2, 2], 3, &[false; 3], None))
-            .starts_with("grid must hold (2, 2, 2) points"));
+        assert_eq!(
+            err(grid_mesh(&g[..9], &[2, 2, 2], 3, &[false; 3], None)),
+            "grid has 9 values, but its shape (2, 2, 2, 3) needs 24"
+        );
+        assert_eq!(
+            err(grid_mesh(&g, &[2, 2, 2], 3, &[false; 2], None)),
+            "closed must have one flag per direction (3), got 2"
+        );
         let mut bad = g.clone();
         bad[4] = f64::NAN;
         assert_eq!(

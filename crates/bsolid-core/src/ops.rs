@@ -8,15 +8,13 @@
 //! read back as the new periodic net, so closed stays closed.
 
 use crate::basis::BasisScratch;
-use crate::error::{Error, Result};
+use crate::error::{Dir, Error, Result};
 use crate::knots::{validate, validate_periodic};
 use crate::refine::FatCurve;
 use std::sync::OnceLock;
 
 use crate::simd::{self, Kernel};
-use crate::tensor::{
-    dir_prefix, extend_combination, fma, Direction, TensorSpline, UserNet, DIRECTION_NAMES,
-};
+use crate::tensor::{extend_combination, fma, Direction, TensorSpline, UserNet, DIRECTION_NAMES};
 
 /// An operation on an unrolled closed direction: the curve, its unrolled
 /// knots, the number of periods and the points per period.
@@ -99,11 +97,11 @@ impl TensorSpline {
         net: Vec<f64>,
     ) -> Result<TensorSpline> {
         for (d, dir) in dirs.iter().enumerate().take(ndir) {
-            let pre = dir_prefix(ndir, d);
+            let pre = Dir::of(ndir, d);
             if dir.closed {
-                validate_periodic(&pre, &dir.knots, dir.n, dir.degree)?;
+                validate_periodic(pre, &dir.knots, dir.n, dir.degree)?;
             } else {
-                validate(&pre, &dir.knots, dir.n, dir.degree)?;
+                validate(pre, &dir.knots, dir.n, dir.degree)?;
             }
         }
         // combinations of finite points overflow only in extreme cases; the net
@@ -242,20 +240,8 @@ impl TensorSpline {
             8,
         )?;
         if !dir.closed {
-            let m = dir.n_net();
-            let mut eye = crate::limits::try_filled(m * m, 0.0)?;
-            for i in 0..m {
-                eye[i * m + i] = 1.0;
-            }
-            let r = open_op(&FatCurve {
-                p: dir.degree,
-                knots: dir.knots.clone(),
-                pts: eye,
-                l: m,
-            });
-            let rows = r.n();
-            let d = Direction::new(r.p, r.knots.clone(), rows, false);
-            return self.apply_along(axis, &r.pts, rows, m, d);
+            let r = self.open_operator(axis, open_op)?;
+            return self.apply_open(axis, &r);
         }
         let (p, n) = (dir.degree, dir.n);
         let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
@@ -324,26 +310,57 @@ impl TensorSpline {
             .knots
             .iter()
             .position(|&k| k == seam)
-            .ok_or_else(|| Error::Invalid {
-                param: DIRECTION_NAMES[axis].into(),
-                message: "closed refinement lost its seam (internal error)".into(),
+            .ok_or(Error::Internal {
+                op: "refinement of a closed direction",
+                what: "the seam knot is missing from the refined knots",
             })?;
         let top = new_dom
             .iter()
             .rev()
             .take_while(|&&k| k == new_dom[n_new])
             .count();
-        let o = (first + top - 1)
-            .checked_sub(np)
-            .ok_or_else(|| Error::Invalid {
-                param: DIRECTION_NAMES[axis].into(),
-                message: "closed refinement window out of range (internal error)".into(),
-            })?;
+        let o = (first + top - 1).checked_sub(np).ok_or(Error::Internal {
+            op: "refinement of a closed direction",
+            what: "the middle period's window starts before the unrolled net",
+        })?;
         let knots = periodic_from_domain(&new_dom, np);
         let rows = n_new + np;
         let window = &r.pts[o * n..(o + rows) * n];
         let d = Direction::new(np, knots, n_new, true);
         self.apply_along(axis, window, rows, n, d)
+    }
+
+    /// The matrix of the 1-D operation `op` along `axis`, with the net there
+    /// seen as an open spline (for a closed direction, its wrapped net and
+    /// knots): `op` run once on the identity, each control point a unit row,
+    /// so the result's point `i` holds the coefficients of new control point
+    /// `i` in the old ones.
+    fn open_operator<T>(&self, axis: usize, op: impl FnOnce(&FatCurve) -> T) -> Result<T> {
+        let dir = &self.dirs[axis];
+        let m = dir.n_net();
+        crate::limits::check(
+            &format!("{}-direction", DIRECTION_NAMES[axis]),
+            "the refinement operator (control points along it, squared)",
+            &[m, m],
+            8,
+        )?;
+        let mut eye = crate::limits::try_filled(m * m, 0.0)?;
+        for i in 0..m {
+            eye[i * m + i] = 1.0;
+        }
+        Ok(op(&FatCurve {
+            p: dir.degree,
+            knots: dir.knots.clone(),
+            pts: eye,
+            l: m,
+        }))
+    }
+
+    /// The operator `r` from [`Self::open_operator`] applied along `axis`:
+    /// direction `axis` becomes open with the knots of `r`.
+    fn apply_open(&self, axis: usize, r: &FatCurve) -> Result<TensorSpline> {
+        let d = Direction::new(r.p, r.knots.clone(), r.n(), false);
+        self.apply_along(axis, &r.pts, r.n(), r.l, d)
     }
 
     /// The net with the matrix `r` (`rows x cols`, row-major) applied along
@@ -396,13 +413,9 @@ impl TensorSpline {
 
     fn check_direction(&self, direction: i64) -> Result<usize> {
         if !(0..self.ndir as i64).contains(&direction) {
-            let names: Vec<&str> = DIRECTION_NAMES[..self.ndir].to_vec();
-            return Err(Error::Invalid {
-                param: "direction".into(),
-                message: format!(
-                    "must be one of {names:?} (0 to {}), got {direction}",
-                    self.ndir - 1
-                ),
+            return Err(Error::NoSuchDirection {
+                value: direction,
+                ndir: self.ndir,
             });
         }
         Ok(direction as usize)
@@ -415,10 +428,20 @@ impl TensorSpline {
     /// A bad direction, a value not finite or outside the domain, or a
     /// resulting multiplicity above the degree.
     pub fn refine(&self, direction: i64, values: &[f64]) -> Result<TensorSpline> {
+        self.refine_as(direction, values, "values")
+    }
+
+    /// [`Self::refine`] with `param` named in a multiplicity error (`values`,
+    /// or `times` for [`Self::insert_knot`]).
+    fn refine_as(
+        &self,
+        direction: i64,
+        values: &[f64],
+        param: &'static str,
+    ) -> Result<TensorSpline> {
         let axis = self.check_direction(direction)?;
         let dir = &self.dirs[axis];
         let (lo, hi) = dir.domain();
-        let pre = dir_prefix(self.ndir, axis);
         let mut xs = values.to_vec();
         for (k, &x) in xs.iter().enumerate() {
             self.check_param(axis, x, "values", &format!("values[{k}]"))?;
@@ -428,30 +451,12 @@ impl TensorSpline {
             return Ok(self.clone());
         }
         let p = dir.degree;
-        let limit = p.max(1);
         // multiplicity after insertion (a closed direction's seam counts once)
         let mut i = 0;
         while i < xs.len() {
             let x = xs[i];
             let added = xs[i..].iter().take_while(|&&y| y == x).count();
-            let existing = if dir.closed && (x == lo || x == hi) {
-                let dom = &dir.knots[p..=dir.n + p];
-                dom.iter().filter(|&&k| k == lo).count() + dom.iter().filter(|&&k| k == hi).count()
-                    - 1
-            } else {
-                dir.knots.iter().filter(|&&k| k == x).count()
-            };
-            let end = !dir.closed && (x == lo || x == hi);
-            let max = if end { p + 1 } else { limit };
-            if existing + added > max {
-                return Err(Error::Invalid {
-                    param: "times".into(),
-                    message: format!(
-                        "too large: {pre}knot {x} has multiplicity {existing}; inserting it {added} more time(s) exceeds the {} of {max} for degree {p}",
-                        if end { "end limit" } else { "limit" }
-                    ),
-                });
-            }
+            self.check_multiplicity(axis, x, added as u64, param)?;
             i += added;
         }
         if !dir.closed {
@@ -494,28 +499,60 @@ impl TensorSpline {
         self.along_axis(axis, &|c| c.clone(), &closed_op, Some(new_dom))
     }
 
+    /// Checks that inserting `x` `added` times in direction `axis` keeps its
+    /// multiplicity within the degree's limit (a closed direction's seam
+    /// counts once); `param` is the argument the error names.
+    fn check_multiplicity(
+        &self,
+        axis: usize,
+        x: f64,
+        added: u64,
+        param: &'static str,
+    ) -> Result<()> {
+        let dir = &self.dirs[axis];
+        let (lo, hi) = dir.domain();
+        let p = dir.degree;
+        let existing = if dir.closed && (x == lo || x == hi) {
+            let dom = &dir.knots[p..=dir.n + p];
+            dom.iter().filter(|&&k| k == lo).count() + dom.iter().filter(|&&k| k == hi).count() - 1
+        } else {
+            dir.knots.iter().filter(|&&k| k == x).count()
+        };
+        let end = !dir.closed && (x == lo || x == hi);
+        let max = if end { p + 1 } else { p.max(1) };
+        if existing as u64 + added > max as u64 {
+            return Err(Error::MultiplicityExceeded {
+                param,
+                dir: Dir::of(self.ndir, axis),
+                value: x,
+                existing,
+                added,
+                place: if end { "end" } else { "interior" },
+                max,
+                degree: p,
+            });
+        }
+        Ok(())
+    }
+
     /// Inserts `value` `times` times in direction `direction`.
     ///
     /// # Errors
     /// As [`refine`](Self::refine), and a negative `times`.
     pub fn insert_knot(&self, direction: i64, value: f64, times: i64) -> Result<TensorSpline> {
         if times < 0 {
-            return Err(Error::Invalid {
+            return Err(Error::BelowMinimum {
                 param: "times".into(),
-                message: format!("must be a non-negative integer, got {times}"),
+                min: 0,
+                value: times,
             });
         }
-        if times as u64 > 64 {
-            let axis = self.check_direction(direction)?;
-            return Err(Error::Invalid {
-                param: "times".into(),
-                message: format!(
-                    "too large: {times} exceeds the degree {}",
-                    self.dirs[axis].degree
-                ),
-            });
-        }
-        self.refine(direction, &vec![value; times as usize])
+        let axis = self.check_direction(direction)?;
+        self.check_param(axis, value, "value", "value")?;
+        // the multiplicity rule before the copies are made: no knot may repeat
+        // more than degree + 1 times, so a larger `times` never allocates
+        self.check_multiplicity(axis, value, times as u64, "times")?;
+        self.refine_as(direction, &vec![value; times as usize], "times")
     }
 
     /// Raises the degree of direction `direction` by `times` (blossoms by
@@ -527,10 +564,18 @@ impl TensorSpline {
     /// A bad direction or a negative `times`.
     pub fn elevate_degree(&self, direction: i64, times: i64) -> Result<TensorSpline> {
         let axis = self.check_direction(direction)?;
-        if !(0..=32).contains(&times) {
-            return Err(Error::Invalid {
+        if times < 0 {
+            return Err(Error::BelowMinimum {
                 param: "times".into(),
-                message: format!("must be an integer in [0, 32], got {times}"),
+                min: 0,
+                value: times,
+            });
+        }
+        if times > 32 {
+            return Err(Error::AboveMaximum {
+                param: "times".into(),
+                max: 32,
+                value: times,
             });
         }
         let t = times as usize;
@@ -538,15 +583,11 @@ impl TensorSpline {
             return Ok(self.clone());
         }
         let dir = &self.dirs[axis];
-        crate::limits::check_degree(&dir_prefix(self.ndir, axis), (dir.degree + t) as i64)?;
+        crate::limits::check_degree(Dir::of(self.ndir, axis), (dir.degree + t) as i64)?;
         if dir.degree == 0 && (dir.n > 1 || dir.closed) {
-            return Err(Error::Invalid {
-                param: "direction".into(),
-                message: format!(
-                    "{}has degree 0 with {} pieces: a piecewise-constant spline is discontinuous, and elevating it would need knots of multiplicity degree + 1",
-                    dir_prefix(self.ndir, axis),
-                    dir.n
-                ),
+            return Err(Error::ElevateDiscontinuous {
+                dir: Dir::of(self.ndir, axis),
+                pieces: dir.n,
             });
         }
         if !dir.closed {
@@ -597,12 +638,12 @@ impl TensorSpline {
         let axis = self.check_direction(direction)?;
         let (lo, hi) = self.dirs[axis].domain();
         if !(lo < value && value < hi) {
-            return Err(Error::Invalid {
-                param: "value".into(),
-                message: format!(
-                    "must lie strictly inside the {}domain ({lo}, {hi}), got {value}",
-                    dir_prefix(self.ndir, axis)
-                ),
+            return Err(Error::NotInsideDomain {
+                param: "value",
+                dir: Dir::of(self.ndir, axis),
+                value,
+                lo,
+                hi,
             });
         }
         let base = if self.dirs[axis].closed {
@@ -646,13 +687,11 @@ impl TensorSpline {
     /// Bounds outside the domain or with `lo >= hi`.
     pub fn restrict(&self, bounds: &[Option<(f64, f64)>]) -> Result<TensorSpline> {
         if bounds.len() != self.ndir {
-            return Err(Error::Invalid {
+            return Err(Error::PerDirection {
                 param: "domain".into(),
-                message: format!(
-                    "needs one (lo, hi) or None per direction ({}), got {}",
-                    self.ndir,
-                    bounds.len()
-                ),
+                item: "(lo, hi) or None",
+                ndir: self.ndir,
+                got: bounds.len(),
             });
         }
         let mut s = self.clone();
@@ -660,12 +699,12 @@ impl TensorSpline {
             let Some((lo, hi)) = *b else { continue };
             let (dlo, dhi) = s.dirs[axis].domain();
             if !(dlo <= lo && lo < hi && hi <= dhi) {
-                return Err(Error::Invalid {
-                    param: "domain".into(),
-                    message: format!(
-                        "{}bounds must satisfy {dlo} <= lo < hi <= {dhi}, got ({lo}, {hi})",
-                        dir_prefix(self.ndir, axis)
-                    ),
+                return Err(Error::BadBounds {
+                    dir: Dir::of(self.ndir, axis),
+                    lo,
+                    hi,
+                    dlo,
+                    dhi,
                 });
             }
             if lo == dlo && hi == dhi {
@@ -761,13 +800,9 @@ impl TensorSpline {
     pub fn affine(&self, a: &[f64], b: &[f64]) -> Result<TensorSpline> {
         let dim = self.dim;
         if a.len() != dim * dim || b.len() != dim {
-            return Err(Error::Invalid {
-                param: "matrix".into(),
-                message: format!(
-                    "must be {dim} x {dim} (or {} x {} affine) for points of dimension {dim}",
-                    dim + 1,
-                    dim + 1
-                ),
+            return Err(Error::MatrixSize {
+                dim,
+                got: format!("{} values and a translation of {}", a.len(), b.len()),
             });
         }
         crate::error::check_finite("matrix", a, &[dim, dim])?;
@@ -797,13 +832,15 @@ impl TensorSpline {
     /// # Errors
     /// A bad direction, a curve (no lower kind), or a value outside the domain.
     pub fn iso(&self, direction: i64, value: f64) -> Result<TensorSpline> {
-        let axis = self.check_direction(direction)?;
         if self.ndir == 1 {
-            return Err(Error::Invalid {
-                param: "direction".into(),
-                message: "a curve has no iso-curves; evaluate it instead".into(),
+            return Err(Error::NeedsKind {
+                op: "iso",
+                expected: "a surface or a solid",
+                ndir: self.ndir,
+                dim: self.dim,
             });
         }
+        let axis = self.check_direction(direction)?;
         let dir = &self.dirs[axis];
         self.check_param(axis, value, "value", "value")?;
         let p = dir.degree;
@@ -883,9 +920,9 @@ pub fn rotation_matrix(dim: usize, angle: f64, axis: Option<&[f64]>) -> Result<V
             crate::error::check_finite("axis", a, &[3])?;
             let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
             if !(norm > 0.0) || !norm.is_finite() {
-                return Err(Error::Invalid {
+                return Err(Error::ZeroVector {
                     param: "axis".into(),
-                    message: format!("must be a non-zero vector, got {a:?}"),
+                    value: a.to_vec(),
                 });
             }
             let (x, y, z) = (a[0] / norm, a[1] / norm, a[2] / norm);
@@ -902,17 +939,9 @@ pub fn rotation_matrix(dim: usize, angle: f64, axis: Option<&[f64]>) -> Result<V
                 c + z * z * t,
             ])
         }
-        (3, _) => Err(Error::Invalid {
-            param: "axis".into(),
-            message: "a rotation in 3-D needs an axis of 3 components".into(),
-        }),
-        (2, Some(_)) => Err(Error::Invalid {
-            param: "axis".into(),
-            message: "a rotation in the plane takes no axis".into(),
-        }),
-        _ => Err(Error::Invalid {
-            param: "rotate".into(),
-            message: format!("is defined for points of dimension 2 or 3, got {dim}"),
+        _ => Err(Error::RotationAxis {
+            dim,
+            axis: axis.map(<[f64]>::len),
         }),
     }
 }

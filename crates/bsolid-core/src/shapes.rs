@@ -9,8 +9,8 @@
 
 use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2, PI, TAU};
 
-use crate::error::{check_finite, Error, Result};
-use crate::tensor::{dir_prefix, SplineInput, TensorSpline};
+use crate::error::{check_finite, Dir, Error, Mismatch, Result};
+use crate::tensor::{SplineInput, TensorSpline};
 
 /// A circular arc of the unit circle from angle 0, as control coordinates
 /// `(X, Y)`, weights and knots, and whether it closes.
@@ -49,9 +49,10 @@ fn cis(theta: f64) -> [f64; 2] {
 /// An angle that is not finite or not in `(0, 2π]`.
 pub fn unit_arc(angle: f64) -> Result<Arc> {
     if !(angle > 0.0 && angle <= TAU * (1.0 + 1e-15)) {
-        return Err(Error::Invalid {
+        return Err(Error::NotInInterval {
             param: "angle".into(),
-            message: format!("must be in (0, 2 pi], got {angle}"),
+            interval: "(0, 2 pi]",
+            value: angle,
         });
     }
     if (angle - TAU).abs() <= 1e-12 {
@@ -109,9 +110,9 @@ pub fn unit_arc(angle: f64) -> Result<Arc> {
 
 fn positive(name: &str, v: f64) -> Result<()> {
     if !(v > 0.0 && v.is_finite()) {
-        return Err(Error::Invalid {
+        return Err(Error::NotPositive {
             param: name.into(),
-            message: format!("must be positive and finite, got {v}"),
+            value: v,
         });
     }
     Ok(())
@@ -188,11 +189,11 @@ pub fn cylinder(
     positive("radius", radius)?;
     positive("height", height)?;
     if !(inner_radius >= 0.0 && inner_radius < radius) {
-        return Err(Error::Invalid {
-            param: "inner_radius".into(),
-            message: format!(
-                "must satisfy 0 <= inner_radius < radius = {radius}, got {inner_radius}"
-            ),
+        return Err(Error::InnerRadius {
+            param: "inner_radius",
+            outer_param: "radius",
+            outer: radius,
+            value: inner_radius,
         });
     }
     check_finite("z0", &[z0], &[1])?;
@@ -229,17 +230,19 @@ pub fn torus(major: f64, minor: f64, inner_minor: f64, angle: f64) -> Result<Ten
     positive("major_radius", major)?;
     positive("minor_radius", minor)?;
     if !(minor < major) {
-        return Err(Error::Invalid {
-            param: "minor_radius".into(),
-            message: format!("must be smaller than major_radius = {major}, got {minor}"),
+        return Err(Error::NotSmaller {
+            param: "minor_radius",
+            bound_param: "major_radius",
+            bound: major,
+            value: minor,
         });
     }
     if !(inner_minor >= 0.0 && inner_minor < minor) {
-        return Err(Error::Invalid {
-            param: "inner_minor_radius".into(),
-            message: format!(
-                "must satisfy 0 <= inner_minor_radius < minor_radius = {minor}, got {inner_minor}"
-            ),
+        return Err(Error::InnerRadius {
+            param: "inner_minor_radius",
+            outer_param: "minor_radius",
+            outer: minor,
+            value: inner_minor,
         });
     }
     let tube = unit_arc(TAU)?;
@@ -294,11 +297,11 @@ fn turned_meridian(
 pub fn sphere(radius: f64, inner_radius: f64) -> Result<TensorSpline> {
     positive("radius", radius)?;
     if !(inner_radius >= 0.0 && inner_radius < radius) {
-        return Err(Error::Invalid {
-            param: "inner_radius".into(),
-            message: format!(
-                "must satisfy 0 <= inner_radius < radius = {radius}, got {inner_radius}"
-            ),
+        return Err(Error::InnerRadius {
+            param: "inner_radius",
+            outer_param: "radius",
+            outer: radius,
+            value: inner_radius,
         });
     }
     let half = unit_arc(PI)?;
@@ -316,16 +319,20 @@ pub fn sphere(radius: f64, inner_radius: f64) -> Result<TensorSpline> {
 /// with its control points as `(n..., 3)` and its weights.
 fn lifted(s: &TensorSpline, what: &str) -> Result<(Vec<f64>, Vec<f64>)> {
     if s.ndir() > 2 {
-        return Err(Error::Invalid {
+        return Err(Error::WrongKind {
             param: what.into(),
-            message: "must be a curve or a surface, got a solid".into(),
+            expected: "a curve or a surface in 2-D or 3-D",
+            ndir: s.ndir(),
+            dim: s.dim(),
         });
     }
     let dim = s.dim();
     if dim != 2 && dim != 3 {
-        return Err(Error::Invalid {
+        return Err(Error::WrongKind {
             param: what.into(),
-            message: format!("must have points in 2-D or 3-D, got dimension {dim}"),
+            expected: "a curve or a surface in 2-D or 3-D",
+            ndir: s.ndir(),
+            dim,
         });
     }
     let pts: Vec<f64> = s
@@ -397,9 +404,9 @@ fn stack(
 pub fn extrude(s: &TensorSpline, vector: [f64; 3]) -> Result<TensorSpline> {
     check_finite("vector", &vector, &[3])?;
     if vector.iter().all(|&v| v == 0.0) {
-        return Err(Error::Invalid {
+        return Err(Error::ZeroVector {
             param: "vector".into(),
-            message: "must be non-zero, got (0, 0, 0)".into(),
+            value: vector.to_vec(),
         });
     }
     let (pts, w) = lifted(s, "surface")?;
@@ -434,9 +441,9 @@ pub fn revolve(
     check_finite("axis_direction", &axis, &[3])?;
     let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
     if !(norm > 0.0) {
-        return Err(Error::Invalid {
+        return Err(Error::ZeroVector {
             param: "axis_direction".into(),
-            message: "must be non-zero, got (0, 0, 0)".into(),
+            value: axis.to_vec(),
         });
     }
     let a = [axis[0] / norm, axis[1] / norm, axis[2] / norm];
@@ -482,42 +489,43 @@ pub fn revolve(
 
 /// Checks that two splines can be joined by `what`: same kind, degrees,
 /// knots, closedness and net shape.
-fn check_compatible(a: &TensorSpline, b: &TensorSpline, what: &str, index: usize) -> Result<()> {
-    let fail = |m: String| {
-        Err(Error::Invalid {
-            param: what.into(),
-            message: format!(
-                "do not match: {m}; make them compatible with elevate_degree and refine first"
-            ),
+fn check_compatible(
+    a: &TensorSpline,
+    b: &TensorSpline,
+    what: &'static str,
+    index: usize,
+) -> Result<()> {
+    let fail = |mismatch: Mismatch| {
+        Err(Error::Incompatible {
+            param: what,
+            index,
+            mismatch,
         })
     };
     if a.ndir() != b.ndir() {
-        return fail(format!(
-            "item {index} has {} directions, item 0 has {}",
-            b.ndir(),
-            a.ndir()
-        ));
+        return fail(Mismatch::Directions {
+            first: a.ndir(),
+            this: b.ndir(),
+        });
     }
     for (d, (x, y)) in a.directions().iter().zip(b.directions()).enumerate() {
-        let pre = dir_prefix(a.ndir(), d);
+        let dir = Dir::of(a.ndir(), d);
         if x.degree() != y.degree() {
-            return fail(format!(
-                "{pre}degree {} of item {index} differs from {} of item 0",
-                y.degree(),
-                x.degree()
-            ));
+            return fail(Mismatch::Degree {
+                dir,
+                first: x.degree(),
+                this: y.degree(),
+            });
         }
         if x.closed() != y.closed() {
-            return fail(format!(
-                "{pre}closed {} of item {index} differs from {} of item 0",
-                y.closed(),
-                x.closed()
-            ));
+            return fail(Mismatch::Closed {
+                dir,
+                first: x.closed(),
+                this: y.closed(),
+            });
         }
         if x.knots() != y.knots() {
-            return fail(format!(
-                "{pre}knots of item {index} differ from those of item 0"
-            ));
+            return fail(Mismatch::Knots { dir });
         }
     }
     Ok(())
@@ -596,9 +604,11 @@ pub fn loft(
 ) -> Result<TensorSpline> {
     let m = items.len();
     if m < 2 {
-        return Err(Error::Invalid {
+        return Err(Error::TooFewItems {
             param: "surfaces".into(),
-            message: format!("need at least 2 sections, got {m}"),
+            min: 2,
+            item: "sections",
+            got: m,
         });
     }
     for (i, s) in items.iter().enumerate().skip(1) {
@@ -613,16 +623,19 @@ pub fn loft(
     let t: Vec<f64> = match params {
         Some(t) => {
             if t.len() != m {
-                return Err(Error::Invalid {
+                return Err(Error::Shape {
                     param: "params".into(),
-                    message: format!("needs one value per section ({m}), got {}", t.len()),
+                    expected: format!("one value per section ({m})"),
+                    got: vec![t.len()],
                 });
             }
             check_finite("params", t, &[m])?;
-            if t.windows(2).any(|w| !(w[0] < w[1])) {
-                return Err(Error::Invalid {
+            if let Some(index) = t.windows(2).position(|w| !(w[0] < w[1])) {
+                return Err(Error::NotIncreasing {
                     param: "params".into(),
-                    message: format!("must be strictly increasing, got {t:?}"),
+                    index,
+                    a: t[index],
+                    b: t[index + 1],
                 });
             }
             t.to_vec()
@@ -641,9 +654,9 @@ pub fn loft(
                     .sum::<f64>()
                     / count as f64;
                 if !(mean > 0.0) {
-                    return Err(Error::Invalid {
-                        param: "surfaces".into(),
-                        message: format!("sections {} and {k} coincide", k - 1),
+                    return Err(Error::CoincidentSections {
+                        first: k - 1,
+                        second: k,
                     });
                 }
                 d[k] = d[k - 1] + mean;
@@ -681,10 +694,7 @@ pub fn loft(
             rhs[k * cols + i * 4 + 3] = w[i];
         }
     }
-    let x = solve(a, rhs, m, cols).ok_or_else(|| Error::Invalid {
-        param: "params".into(),
-        message: "give a singular interpolation system".into(),
-    })?;
+    let x = solve(a, rhs, m, cols).ok_or(Error::SingularLoft { sections: m })?;
     let rational = items.iter().any(|s| s.is_rational());
     let mut layers = Vec::with_capacity(m);
     let mut lw = Vec::with_capacity(m);
@@ -699,9 +709,10 @@ pub fn loft(
             }
             let h = x[k * cols + i * 4 + 3];
             if !(h > 0.0) {
-                return Err(Error::Invalid {
-                    param: "surfaces".into(),
-                    message: format!("cannot be lofted as NURBS: interpolating their weights gives {h} <= 0 at control point {i} of layer {k}"),
+                return Err(Error::LoftWeight {
+                    weight: h,
+                    point: i,
+                    layer: k,
                 });
             }
             for c in 0..3 {
@@ -763,9 +774,9 @@ fn frames(path: &TensorSpline, ts: &[f64]) -> Result<Vec<Frame>> {
     };
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let mut out = Vec::with_capacity(ts.len());
-    let t0 = unit(get(&ders, 0)).ok_or_else(|| Error::Invalid {
-        param: "path".into(),
-        message: "has a zero tangent at its start".into(),
+    let t0 = unit(get(&ders, 0)).ok_or(Error::ZeroTangent {
+        param: "path",
+        at: ts[0],
     })?;
     // any normal to the first tangent
     let helper = if t0[0].abs() < 0.9 {
@@ -784,9 +795,9 @@ fn frames(path: &TensorSpline, ts: &[f64]) -> Result<Vec<Frame>> {
     out.push((prev_x, t0, n));
     for k in 1..ts.len() {
         let x = get(&pts, k);
-        let t = unit(get(&ders, k)).ok_or_else(|| Error::Invalid {
-            param: "path".into(),
-            message: format!("has a zero tangent at parameter {}", ts[k]),
+        let t = unit(get(&ders, k)).ok_or(Error::ZeroTangent {
+            param: "path",
+            at: ts[k],
         })?;
         let v1 = [x[0] - prev_x[0], x[1] - prev_x[1], x[2] - prev_x[2]];
         let c1 = dot(v1, v1);
@@ -832,15 +843,18 @@ fn frames(path: &TensorSpline, ts: &[f64]) -> Result<Vec<Frame>> {
 /// A path that is not a 2-D or 3-D curve, a zero tangent, fewer than 2 sections.
 pub fn sweep(section: &TensorSpline, path: &TensorSpline, sections: usize) -> Result<TensorSpline> {
     if path.ndir() != 1 || !(2..=3).contains(&path.dim()) {
-        return Err(Error::Invalid {
+        return Err(Error::WrongKind {
             param: "path".into(),
-            message: "must be a curve in 2-D or 3-D".into(),
+            expected: "a curve in 2-D or 3-D",
+            ndir: path.ndir(),
+            dim: path.dim(),
         });
     }
     if sections < 2 {
-        return Err(Error::Invalid {
+        return Err(Error::BelowMinimum {
             param: "sections".into(),
-            message: format!("must be at least 2, got {sections}"),
+            min: 2,
+            value: sections.try_into().unwrap_or(i64::MAX),
         });
     }
     let (pts, w) = lifted(section, "section")?;
@@ -923,13 +937,20 @@ pub fn helix(
     positive("tolerance", tolerance)?;
     check_finite("pitch", &[pitch], &[1])?;
     if !(tube_radius < radius) {
-        return Err(Error::Invalid {
-            param: "tube_radius".into(),
-            message: format!("must be smaller than radius = {radius}, got {tube_radius}"),
+        return Err(Error::NotSmaller {
+            param: "tube_radius",
+            bound_param: "radius",
+            bound: radius,
+            value: tube_radius,
         });
     }
     if !(inner_tube_radius >= 0.0 && inner_tube_radius < tube_radius) {
-        return Err(Error::Invalid { param: "inner_tube_radius".into(), message: format!("must satisfy 0 <= inner_tube_radius < tube_radius = {tube_radius}, got {inner_tube_radius}") });
+        return Err(Error::InnerRadius {
+            param: "inner_tube_radius",
+            outer_param: "tube_radius",
+            outer: tube_radius,
+            value: inner_tube_radius,
+        });
     }
     let tube = unit_arc(TAU)?;
     let nv = tube.xy.len();
@@ -995,11 +1016,10 @@ pub fn helix(
             return Ok((solid, dev));
         }
         if per_turn >= 4096 {
-            return Err(Error::Invalid {
-                param: "tolerance".into(),
-                message: format!(
-                    "{tolerance} not reached: 4096 sections per turn deviate by {dev}"
-                ),
+            return Err(Error::ToleranceNotReached {
+                tolerance,
+                sections: per_turn,
+                deviation: dev,
             });
         }
         per_turn *= 2;

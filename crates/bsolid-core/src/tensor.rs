@@ -328,12 +328,10 @@ impl PartialEq for TensorSpline {
     }
 }
 
-pub(crate) fn dir_prefix(ndir: usize, d: usize) -> String {
-    if ndir == 1 {
-        String::new()
-    } else {
-        format!("{}-direction ", DIRECTION_NAMES[d])
-    }
+/// Direction `d` of a spline with `ndir` directions, as messages name it
+/// (kept under its old name until tensor's error sites move; [`crate::error::Dir::of`]).
+pub(crate) fn dir_prefix(ndir: usize, d: usize) -> crate::error::Dir {
+    crate::error::Dir::of(ndir, d)
 }
 
 pub(crate) fn kind_name(ndir: usize) -> &'static str {
@@ -538,11 +536,11 @@ impl TensorSpline {
         ];
         for d in 0..ndir {
             let pre = dir_prefix(ndir, d);
-            crate::limits::check_degree(&pre, degree[d] as i64)?;
+            crate::limits::check_degree(pre, degree[d] as i64)?;
             if closed[d] {
-                validate_periodic(&pre, knots[d], n[d], degree[d])?;
+                validate_periodic(pre, knots[d], n[d], degree[d])?;
             } else {
-                validate(&pre, knots[d], n[d], degree[d])?;
+                validate(pre, knots[d], n[d], degree[d])?;
             }
             dirs[d] = Direction::new(degree[d], knots[d].to_vec(), n[d], closed[d]);
         }
@@ -628,7 +626,7 @@ impl TensorSpline {
         if p < 0 {
             return Err(Error::NegativeDegree { dir, degree: p });
         }
-        crate::limits::check_degree(&dir, p)?;
+        crate::limits::check_degree(dir, p)?;
         if p >= n as i64 {
             return Err(Error::DegreeTooHigh {
                 dir,
@@ -641,9 +639,9 @@ impl TensorSpline {
         let knots = match knots {
             Some(k) => {
                 if closed {
-                    validate_periodic(&dir, k, n, p)?;
+                    validate_periodic(dir, k, n, p)?;
                 } else {
-                    validate(&dir, k, n, p)?;
+                    validate(dir, k, n, p)?;
                 }
                 k.to_vec()
             }
@@ -2137,7 +2135,7 @@ mod tests {
         fn span_lookup_equals_find_span(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..5, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
             let knots = gapped_knots(&gaps, p, 0.37, 1.0);
             let n = knots.len() - p - 1;
-            prop_assume!(n > p && crate::knots::validate("", &knots, n, p).is_ok());
+            prop_assume!(n > p && crate::knots::validate(crate::error::Dir::Bare, &knots, n, p).is_ok());
             let d = Direction::new(p, knots.clone(), n, false);
             let (lo, hi) = d.domain();
             let mut ts: Vec<f64> = fr.iter().map(|f| lo + f * (hi - lo)).collect();

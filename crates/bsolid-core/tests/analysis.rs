@@ -147,7 +147,7 @@ fn counts_are_refused_not_repaired_and_never_panic() {
     let e = s.quadrature([0, 1, 1]).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "points_per_span must be at least 1 per direction, got [0, 1, 1]"
+        "points_per_span (u-direction) must be at least 1, got 0"
     );
     assert!(matches!(
         s.quadrature([usize::MAX, 1, 1]),

@@ -158,7 +158,7 @@ proptest! {
 
     #[test]
     fn knots_generated_are_valid((p, n, k) in basis_case()) {
-        prop_assert!(validate("", &k, n, p).is_ok());
+        prop_assert!(validate(bsolid_core::Dir::Bare, &k, n, p).is_ok());
     }
 
     #[test]

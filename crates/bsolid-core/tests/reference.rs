@@ -114,11 +114,11 @@ fn errors_name_the_rule_and_value() {
     let msg = |r: Result<TensorSpline, Error>| r.unwrap_err().to_string();
     assert_eq!(
         msg(curve(&pts, 2, Some(5), None, None, false)),
-        "degree 5 needs at least 6 control points, got 5"
+        "the curve's degree 5 needs at least 6 control points, got 5"
     );
     assert_eq!(
         msg(curve(&pts, 2, Some(-2), None, None, false)),
-        "degree must be a non-negative integer, got -2"
+        "the curve's degree must be a non-negative integer, got -2"
     );
     assert_eq!(
         msg(curve(
@@ -129,7 +129,7 @@ fn errors_name_the_rule_and_value() {
             None,
             false
         )),
-        "has 5 control points and degree 2, so it needs 8 knots, got 6"
+        "the curve has 5 control points and degree 2, so it needs 8 knots, got 6"
     );
     assert_eq!(
         msg(curve(
@@ -145,7 +145,7 @@ fn errors_name_the_rule_and_value() {
     let c = curve(&pts, 2, None, None, None, false).unwrap();
     assert_eq!(
         c.evaluate(&[0.5, 1.5]).unwrap_err().to_string(),
-        "u = 1.5 at params[1] is outside the domain [0, 1]"
+        "u = 1.5 at params[1] is outside the curve's domain [0, 1]"
     );
     assert_eq!(
         c.derivative(&[0.5], &[-1]).unwrap_err().to_string(),

@@ -1226,7 +1226,7 @@ mod tests {
         fn power_form_equals_the_recurrence(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..MAXK, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
             let knots = gapped_knots(&gaps, p, 0.37, 1.0);
             let n = knots.len() - p - 1;
-            prop_assume!(n > p && validate("", &knots, n, p).is_ok());
+            prop_assume!(n > p && validate(crate::error::Dir::Bare, &knots, n, p).is_ok());
             let d = Direction::new(p, knots.clone(), n, false);
             let (lo, hi) = d.domain();
             let mut ts: Vec<f64> = fr.iter().map(|f| lo + f * (hi - lo)).collect();
