@@ -1,13 +1,18 @@
 //! The Python module `bsolid._core`: array conversion and error mapping over
-//! `bsolid-core`, nothing else. Every core error becomes a `ValueError` with
-//! the core's message; the heavy work runs with the GIL released.
+//! `bsolid-core`, nothing else. A core error becomes a `ValueError` with the
+//! core's message (a `MemoryError`, `KeyboardInterrupt` or `RuntimeError` for
+//! the few that are not the caller's mistake, see [`value_error`]); the heavy
+//! work runs with the GIL released.
+//!
+//! The crate takes the workspace lints, `unsafe_code = "deny"` among them:
+//! `fill_new` alone allows it, for its two calls.
 
 use bsolid_core::{basis, shapes, Error, SplineInput, TensorSpline};
 use numpy::{
     IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::mem::MaybeUninit;
@@ -16,12 +21,15 @@ use std::mem::MaybeUninit;
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// A core error as Python sees it: `MemoryError` for an allocation the
-/// system refused, `ValueError` for everything else (a size above the limit
+/// system refused, `KeyboardInterrupt` for a computation stopped by Ctrl-C,
+/// `RuntimeError` for a broken internal invariant (a bug, not the caller's
+/// mistake), `ValueError` for everything else (a size above the limit
 /// included: it is the user's number that is too large).
 fn value_error(e: Error) -> PyErr {
     match e {
         Error::OutOfMemory { .. } => PyMemoryError::new_err(e.to_string()),
         Error::Interrupted => PyKeyboardInterrupt::new_err(""),
+        Error::Internal { .. } => PyRuntimeError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }
@@ -59,6 +67,10 @@ fn rows<'py>(
 /// The result's size is checked against the core's limit first (`param`
 /// names the argument that sets it), and a large array comes from
 /// `numpy.empty`, so a refused allocation is a `MemoryError`.
+// The binding's only unsafe code: NumPy's uninitialised constructor and the
+// slice over the array's memory, each with its SAFETY argument below. The
+// workspace denies `unsafe_code`; it is allowed here alone.
+#[allow(unsafe_code)]
 fn fill_new<'py>(
     py: Python<'py>,
     param: &str,
