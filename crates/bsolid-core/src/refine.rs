@@ -43,10 +43,11 @@ struct BlossomWork {
     next: Vec<(usize, f64)>,
 }
 
-/// The blossom at the sorted `xs` (`p` values) of a curve of degree `p`
+/// The blossom at `p` sorted arguments of a curve of degree `p`
 /// over `knots`, as its non-zero coefficients `(control point, value)` in
 /// `terms`: the coefficient of the refinement by the sorted `extra` in which
-/// `xs` are consecutive knots. Boehm's single insertions, followed back
+/// the arguments are consecutive knots, the smallest `first.0` taken
+/// `first.1` times. Boehm's single insertions, followed back
 /// from that one coefficient to the curve's own: each step maps a
 /// coefficient to itself, its left neighbour or a convex combination of the
 /// two, so the cost is the insertions' knot copies and one term per
@@ -55,15 +56,17 @@ fn blossom_terms(
     knots: &[f64],
     p: usize,
     extra: &[f64],
-    xs: &[f64],
+    first: (f64, usize),
     work: &mut BlossomWork,
     terms: &mut Vec<(usize, f64)>,
 ) {
     let e = extra.len();
-    work.knots.resize_with(e + 1, Vec::new);
-    work.spans.clear();
-    work.knots[0].clear();
-    work.knots[0].extend_from_slice(knots);
+    if e > 0 {
+        work.knots.resize_with(e + 1, Vec::new);
+        work.spans.clear();
+        work.knots[0].clear();
+        work.knots[0].extend_from_slice(knots);
+    }
     for (i, &x) in extra.iter().enumerate() {
         let (done, rest) = work.knots.split_at_mut(i + 1);
         let u = &done[i];
@@ -79,13 +82,12 @@ fn blossom_terms(
     // the arguments' place in the refinement: the copies of the smallest are
     // the last ones of its value (the very last knot is no control point's
     // inner knot)
-    let u = &work.knots[e];
+    let u: &[f64] = if e == 0 { knots } else { &work.knots[e] };
     let n = u.len() - p - 1;
-    let v0 = xs[0];
+    let (v0, c0) = first;
     let last = u.partition_point(|&k| k <= v0) - 1;
-    let c0 = xs.iter().take_while(|&&y| y == v0).count();
     let ell = (last - c0).min(n - 1);
-    debug_assert_eq!(&u[ell + 1..=ell + p], xs);
+    debug_assert!(u[ell + 1..=ell + c0].iter().all(|&k| k == v0));
     terms.clear();
     terms.push((ell, 1.0));
     for i in (0..e).rev() {
@@ -290,48 +292,50 @@ impl FatCurve {
         };
         let mut rows = Vec::with_capacity(n_new);
         let mut acc: Vec<f64> = Vec::new();
-        let mut xs: Vec<f64> = Vec::with_capacity(p);
+        let mut runs: Vec<(f64, usize)> = Vec::with_capacity(q);
         let mut extra: Vec<f64> = Vec::with_capacity(p);
         let mut work = BlossomWork::default();
         let mut terms: Vec<(usize, f64)> = Vec::new();
         for j in 0..n_new {
             let args = &s[j + 1..=j + q];
+            // the arguments as runs of equal values: dropping any copy of a
+            // run gives the same blossom, so each run's is computed once
+            runs.clear();
+            for &x in args {
+                match runs.last_mut() {
+                    Some((v, c)) if *v == x => *c += 1,
+                    _ => runs.push((x, 1)),
+                }
+            }
             // the window of old control points every blossom of this row needs
             let lo = crate::knots::find_span(knots, n, p, args[0]).saturating_sub(p + 1);
             let hi = (crate::knots::find_span(knots, n, p, args[q - 1]) + 1).min(n - 1);
             let w = hi - lo + 1;
             acc.clear();
             acc.resize(w, 0.0);
-            for skip in 0..q {
-                // dropping either of two equal arguments gives the same blossom
-                if skip == 0 || args[skip] != args[skip - 1] {
-                    xs.clear();
-                    xs.extend(
-                        args.iter()
-                            .enumerate()
-                            .filter(|&(i, _)| i != skip)
-                            .map(|(_, &x)| x),
-                    );
-                    // the values to insert: each value's copies beyond the old ones
-                    extra.clear();
-                    let mut i = 0;
-                    while i < xs.len() {
-                        let v = xs[i];
-                        let count = xs[i..].iter().take_while(|&&y| y == v).count();
-                        extra.extend(std::iter::repeat_n(v, count.saturating_sub(mult(v))));
-                        i += count;
-                    }
-                    blossom_terms(
-                        &knots[lo..=hi + p + 1],
-                        p,
-                        &extra,
-                        &xs,
-                        &mut work,
-                        &mut terms,
-                    );
+            for (r, &(_, copies)) in runs.iter().enumerate() {
+                // the values to insert: each value's copies beyond the old ones
+                extra.clear();
+                for (r2, &(v, c)) in runs.iter().enumerate() {
+                    let c = if r2 == r { c - 1 } else { c };
+                    extra.extend(std::iter::repeat_n(v, c.saturating_sub(mult(v))));
                 }
+                // the smallest remaining argument and its copies
+                let first = match (r, runs[0].1) {
+                    (0, 1) => runs[1],
+                    (0, c) => (runs[0].0, c - 1),
+                    _ => runs[0],
+                };
+                blossom_terms(
+                    &knots[lo..=hi + p + 1],
+                    p,
+                    &extra,
+                    first,
+                    &mut work,
+                    &mut terms,
+                );
                 for &(k, v) in &terms {
-                    acc[k] += v;
+                    acc[k] += v * copies as f64;
                 }
             }
             let inv = 1.0 / q as f64;
