@@ -65,6 +65,16 @@ fn periodic_from_domain(d: &[f64], p: usize) -> Vec<f64> {
     k
 }
 
+/// The periods a closed direction of `n` points per period and degree `p`
+/// is unrolled to, an odd number: enough that the middle window (one period
+/// and a few spans, counted in old knots, not in new ones, of which an
+/// elevation by t has t + 1 times as many: unrolling t times more periods
+/// made a closed elevation by 32 take seconds) never sees the ends.
+fn unrolled_periods(n: usize, p: usize) -> usize {
+    let reach = n + 1 + 2 * (p + 4);
+    2 * (reach.div_ceil(n) + 1) + 1
+}
+
 /// The largest float below the finite `x`.
 fn below(x: f64) -> f64 {
     if x > 0.0 {
@@ -180,38 +190,6 @@ impl TensorSpline {
         }
     }
 
-    /// The net as fat curves along `axis`: one per combination of the other
-    /// indices before it (`outer`), each point a row of everything after it.
-    fn fat_curves(&self, axis: usize) -> Vec<FatCurve> {
-        let shape = net_shape(self);
-        let outer: usize = shape[..axis].iter().product();
-        let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
-        let block = shape[axis] * inner;
-        let dir = &self.dirs[axis];
-        (0..outer)
-            .map(|o| FatCurve {
-                p: dir.degree,
-                knots: dir.knots.clone(),
-                pts: self.net[o * block..(o + 1) * block].to_vec(),
-                l: inner,
-            })
-            .collect()
-    }
-
-    /// Reassembles fat curves along `axis` into a spline whose direction
-    /// `axis` is `dir`; `net_n` is the new net extent along the axis.
-    fn with_axis(&self, axis: usize, curves: &[FatCurve], dir: Direction) -> Result<TensorSpline> {
-        let mut shape = net_shape(self);
-        shape[axis] = dir.n_net();
-        let mut net = Vec::with_capacity(shape.iter().product::<usize>() * self.stride);
-        for c in curves {
-            net.extend_from_slice(&c.pts[..shape[axis] * c.l]);
-        }
-        let mut dirs = self.dirs.clone();
-        dirs[axis] = dir;
-        self.rebuilt(dirs, shape, net)
-    }
-
     /// Applies `op` along `axis`. For a closed direction the op runs on an
     /// unrolled copy of `periods` periods (`images` gives it the period
     /// index), and the middle period is read back with the new domain knots
@@ -227,6 +205,10 @@ impl TensorSpline {
         // slab of the net: run it once on the identity (each "point" a unit row),
         // which gives its matrix, then apply that matrix along the axis.
         let dir = &self.dirs[axis];
+        if !dir.closed {
+            let r = self.open_operator(axis, open_op)?;
+            return self.apply_open(axis, &r);
+        }
         // the operator's matrix: about the net's extent along the axis squared
         // (a closed direction is unrolled over a few periods)
         crate::limits::check(
@@ -239,22 +221,12 @@ impl TensorSpline {
             ],
             8,
         )?;
-        if !dir.closed {
-            let r = self.open_operator(axis, open_op)?;
-            return self.apply_open(axis, &r);
-        }
         let (p, n) = (dir.degree, dir.n);
         let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
         let new_dom = new_domain.unwrap_or_else(|| dom.clone());
-        // enough periods that the middle window never sees the ends: the
-        // window is one period and a few spans of the old knots (counted in
-        // old knots, not in new ones, of which an elevation by t has t + 1
-        // times as many: unrolling t times more periods made a closed
-        // elevation by 32 take seconds)
-        let reach = dom.len() + 2 * (p + 4);
-        let half = reach.div_ceil(n) + 1;
-        let periods = 2 * half + 1;
-        let mid = half;
+        // enough periods that the middle window never sees the ends
+        let periods = unrolled_periods(n, p);
+        let mid = periods / 2;
         // unrolled knots from the domain's: the middle period's are the
         // domain's as given, the others shifted copies. A copy keeps the
         // domain's multiplicities: a short span that rounds away in it (the
@@ -361,6 +333,31 @@ impl TensorSpline {
     fn apply_open(&self, axis: usize, r: &FatCurve) -> Result<TensorSpline> {
         let d = Direction::new(r.p, r.knots.clone(), r.n(), false);
         self.apply_along(axis, &r.pts, r.n(), r.l, d)
+    }
+
+    /// Checks, before the work, that a net with `rows` control points along
+    /// `axis` (and the operator making it, one row per point and one column
+    /// per point of the net's extent there, a closed direction's over the
+    /// periods it is unrolled to) fits the size limit; `param` is the
+    /// argument that asked for it.
+    fn check_new_net(&self, axis: usize, rows: usize, param: &str) -> Result<()> {
+        let shape = net_shape(self);
+        let outer: usize = shape[..axis].iter().product();
+        let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
+        let dir = &self.dirs[axis];
+        let periods = if dir.closed {
+            unrolled_periods(dir.n, dir.degree)
+        } else {
+            1
+        };
+        crate::limits::check(param, "the new control net", &[outer, rows, inner], 8)?;
+        crate::limits::check(
+            param,
+            "the refinement operator (new control points by old ones)",
+            &[periods, rows, shape[axis]],
+            8,
+        )?;
+        Ok(())
     }
 
     /// The net with the matrix `r` (`rows x cols`, row-major) applied along
@@ -571,30 +568,38 @@ impl TensorSpline {
                 value: times,
             });
         }
-        if times > 32 {
-            return Err(Error::AboveMaximum {
-                param: "times".into(),
-                max: 32,
-                value: times,
-            });
-        }
-        let t = times as usize;
-        if t == 0 {
+        if times == 0 {
             return Ok(self.clone());
         }
         let dir = &self.dirs[axis];
-        crate::limits::check_degree(Dir::of(self.ndir, axis), (dir.degree + t) as i64)?;
+        crate::limits::check_degree(
+            Dir::of(self.ndir, axis),
+            times.saturating_add(dir.degree as i64),
+        )?;
+        let t = times as usize;
         if dir.degree == 0 && (dir.n > 1 || dir.closed) {
             return Err(Error::ElevateDiscontinuous {
                 dir: Dir::of(self.ndir, axis),
                 pieces: dir.n,
             });
         }
+        // the result's size, known before the work: each distinct knot of the
+        // domain gains t copies (an open direction clamped first)
+        let (lo, hi) = dir.domain();
+        let (p, n) = (dir.degree, dir.n);
+        let inside: Vec<f64> = dir.knots[p..=dir.n_net()].to_vec();
+        let distinct = 1 + inside.windows(2).filter(|w| w[0] != w[1]).count();
+        let rows = if dir.closed {
+            n + t * (distinct - 1) + p + t
+        } else {
+            let interior = inside.iter().filter(|&&k| lo < k && k < hi).count();
+            interior + p + 1 + t * (distinct - 1)
+        };
+        self.check_new_net(axis, rows, "times")?;
         if !dir.closed {
             let op = move |c: &FatCurve| c.clamp().elevate(t);
             return self.along_axis(axis, &op, &|c, _, _, _| c.clone(), None);
         }
-        let (p, n) = (dir.degree, dir.n);
         let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
         // each distinct knot of the period gains t copies; the seam's go on top
         let mut new_dom = Vec::new();
@@ -646,38 +651,19 @@ impl TensorSpline {
                 hi,
             });
         }
-        let base = if self.dirs[axis].closed {
-            self.clamped_axis(axis)?
-        } else {
-            self.clone()
-        };
-        let curves: Vec<FatCurve> = base.fat_curves(axis).iter().map(FatCurve::clamp).collect();
-        let parts: Vec<(FatCurve, FatCurve)> = curves.iter().map(|c| c.split(value)).collect();
-        let left: Vec<FatCurve> = parts.iter().map(|p| p.0.clone()).collect();
-        let right: Vec<FatCurve> = parts.iter().map(|p| p.1.clone()).collect();
-        let p = base.dirs[axis].degree;
-        let a = base.with_axis(
-            axis,
-            &left,
-            Direction::new(p, left[0].knots.clone(), left[0].n(), false),
-        )?;
-        let b = base.with_axis(
-            axis,
-            &right,
-            Direction::new(p, right[0].knots.clone(), right[0].n(), false),
-        )?;
-        Ok((a, b))
+        // a closed direction's wrapped net, clamped, is one open period
+        let (left, right) = self.open_operator(axis, |c| c.clamp().split(value))?;
+        Ok((
+            self.apply_open(axis, &left)?,
+            self.apply_open(axis, &right)?,
+        ))
     }
 
+    /// Direction `axis` clamped at its domain ends (a closed one becomes an
+    /// open one over one period).
     fn clamped_axis(&self, axis: usize) -> Result<TensorSpline> {
-        let curves: Vec<FatCurve> = self.fat_curves(axis).iter().map(FatCurve::clamp).collect();
-        let d = Direction::new(
-            self.dirs[axis].degree,
-            curves[0].knots.clone(),
-            curves[0].n(),
-            false,
-        );
-        self.with_axis(axis, &curves, d)
+        let r = self.open_operator(axis, FatCurve::clamp)?;
+        self.apply_open(axis, &r)
     }
 
     /// The part over a sub-domain: `bounds[d] = Some((lo, hi))` restricts
@@ -729,36 +715,9 @@ impl TensorSpline {
     pub fn reverse(&self, direction: i64) -> Result<TensorSpline> {
         let axis = self.check_direction(direction)?;
         let dir = &self.dirs[axis];
-        let (lo, hi) = dir.domain();
-        // the domain ends swap exactly; other knots are mirrored
-        let knots: Vec<f64> = dir
-            .knots
-            .iter()
-            .rev()
-            .map(|&k| {
-                if k == lo {
-                    hi
-                } else if k == hi {
-                    lo
-                } else {
-                    (lo + hi) - k
-                }
-            })
-            .collect();
-        let out: Vec<FatCurve> = self
-            .fat_curves(axis)
-            .into_iter()
-            .map(|c| {
-                let n = c.n();
-                let mut pts = Vec::with_capacity(c.pts.len());
-                for i in (0..n).rev() {
-                    pts.extend_from_slice(&c.pts[i * c.l..(i + 1) * c.l]);
-                }
-                FatCurve { pts, ..c }
-            })
-            .collect();
-        let d = Direction::new(dir.degree, knots, dir.n, dir.closed);
-        self.with_axis(axis, &out, d)
+        let r = self.open_operator(axis, FatCurve::reversed)?;
+        let d = Direction::new(dir.degree, r.knots.clone(), dir.n, dir.closed);
+        self.apply_along(axis, &r.pts, r.n(), r.l, d)
     }
 
     /// Exchanges two parametric directions.
@@ -792,8 +751,10 @@ impl TensorSpline {
         self.rebuilt(dirs, new_shape, net)
     }
 
-    /// Applies `x -> A x + b` to the control points (`a` row-major `dim x dim`);
-    /// weights are unchanged, so this is exact for rational splines too.
+    /// Applies `x -> A x + b` to the control points (`a` row-major `dim x dim`)
+    /// through the homogeneous net, `(w P, w) -> (A (w P) + w b, w)`: the
+    /// weights are unchanged bit for bit, so this is exact for rational
+    /// splines too.
     ///
     /// # Errors
     /// Wrong sizes or non-finite entries.
@@ -807,23 +768,23 @@ impl TensorSpline {
         }
         crate::error::check_finite("matrix", a, &[dim, dim])?;
         crate::error::check_finite("vector", b, &[dim])?;
-        let cp: Vec<f64> = self
-            .control_points()
-            .chunks_exact(dim)
-            .flat_map(|p| {
-                (0..dim).map(move |i| (0..dim).map(|j| a[i * dim + j] * p[j]).sum::<f64>() + b[i])
-            })
-            .collect();
-        let mut s = TensorSpline {
-            user: OnceLock::from(UserNet {
-                points: cp,
-                weights: self.weights().map(<[f64]>::to_vec),
-            }),
-            derived: false,
-            ..self.clone()
-        };
-        s.build_net()?;
-        Ok(s)
+        // on the homogeneous net: (h P, h) -> (A (h P) + h b, h), the weights
+        // untouched and no point rebuilt from the rounded user points
+        let c = self.stride;
+        let rational = self.is_rational();
+        let mut net = crate::limits::try_with_capacity(self.net.len())?;
+        for q in self.net.chunks_exact(c) {
+            let h = if rational { q[dim] } else { 1.0 };
+            for i in 0..dim {
+                let row = &a[i * dim..(i + 1) * dim];
+                let x: f64 = row.iter().zip(&q[..dim]).map(|(m, y)| m * y).sum();
+                net.push(x + b[i] * h);
+            }
+            if rational {
+                net.push(h);
+            }
+        }
+        self.rebuilt(self.dirs.clone(), net_shape(self), net)
     }
 
     /// The spline with one direction fixed at `value`: an exact spline of one
@@ -1169,6 +1130,172 @@ mod tests {
                 .refine(1, &[0.25])
                 .unwrap();
             assert!(again == r && again.user.get().is_some());
+        }
+    }
+
+    /// A clamped curve of degree `p` in the plane over `knots` (open).
+    fn curve(p: usize, knots: &[f64]) -> TensorSpline {
+        let n = knots.len() - p - 1;
+        let pts: Vec<f64> = (0..2 * n).map(|i| (i as f64 * 0.71).sin()).collect();
+        TensorSpline::new(crate::SplineInput {
+            ndir: 1,
+            control_shape: &[n, 2],
+            control_points: &pts,
+            weights: None,
+            degree: &[Some(p as i64)],
+            knots: &[Some(knots)],
+            closed: &[false],
+        })
+        .unwrap()
+    }
+
+    fn clamped_knots(p: usize, interior: &[f64]) -> Vec<f64> {
+        let mut k = vec![0.0; p + 1];
+        k.extend_from_slice(interior);
+        k.extend(vec![1.0; p + 1]);
+        k
+    }
+
+    fn max_diff(a: &TensorSpline, b: &TensorSpline, x: &[f64]) -> f64 {
+        let (va, vb) = (a.evaluate(x).unwrap(), b.evaluate(x).unwrap());
+        va.iter()
+            .zip(&vb)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// The affine map runs on the homogeneous net: the points are the map of
+    /// the points to rounding (a few ulps, relative), the weights are the
+    /// same bits, and the solid evaluates as the map of the old one.
+    #[test]
+    fn affine_maps_the_homogeneous_net() {
+        for closed in [[false; 3], [false, true, false]] {
+            let s = crate::tensor::test_support::wavy_solid(4, 2, true, closed);
+            let a = [0.8, -0.6, 0.1, 0.6, 0.8, -0.2, 0.05, 0.3, 1.7];
+            let b = [1e3, -2.5, 0.125];
+            let t = s.affine(&a, &b).unwrap();
+            let bits = |w: &[f64]| w.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(t.weights().unwrap()), bits(s.weights().unwrap()));
+            for (p, q) in s
+                .control_points()
+                .chunks(3)
+                .zip(t.control_points().chunks(3))
+            {
+                for i in 0..3 {
+                    let want: f64 = (0..3).map(|j| a[i * 3 + j] * p[j]).sum::<f64>() + b[i];
+                    let scale: f64 =
+                        (0..3).map(|j| (a[i * 3 + j] * p[j]).abs()).sum::<f64>() + b[i].abs();
+                    assert!(
+                        (q[i] - want).abs() <= 4.0 * f64::EPSILON * scale,
+                        "{} vs {want}",
+                        q[i]
+                    );
+                }
+            }
+            let x: Vec<f64> = (0..90)
+                .map(|i| (f64::from(i) * 0.618_034).fract())
+                .collect();
+            // a refined solid's net is not rebuilt from its rounded points:
+            // the identity map leaves it, and every value, bit for bit
+            let r = s.refine(0, &[0.3, 0.7]).unwrap();
+            let same = r
+                .affine(&[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], &[0.0; 3])
+                .unwrap();
+            assert_eq!(
+                bits(&same.evaluate(&x).unwrap()),
+                bits(&r.evaluate(&x).unwrap())
+            );
+            let (vs, vt) = (s.evaluate(&x).unwrap(), t.evaluate(&x).unwrap());
+            for (p, q) in vs.chunks(3).zip(vt.chunks(3)) {
+                for i in 0..3 {
+                    let want: f64 = (0..3).map(|j| a[i * 3 + j] * p[j]).sum::<f64>() + b[i];
+                    assert!((q[i] - want).abs() <= 1e-12 * 1e3, "{} vs {want}", q[i]);
+                }
+            }
+        }
+    }
+
+    /// Elevation by 40 of a cubic with interior knots (one of them double):
+    /// the same curve to rounding, the degree and knot counts the rule says,
+    /// and quick (it took 1.4 s in a release build before).
+    #[test]
+    fn elevation_by_forty_is_exact_and_quick() {
+        let c = curve(3, &clamped_knots(3, &[0.2, 0.5, 0.5, 0.7]));
+        let t0 = std::time::Instant::now();
+        let e = c.elevate_degree(0, 40).unwrap();
+        let took = t0.elapsed();
+        assert!(took.as_secs_f64() < 2.0, "{took:?}");
+        assert_eq!(e.dirs[0].degree, 43);
+        // each of the 4 distinct knot values of the domain's inside gains 40 copies
+        assert_eq!(e.dirs[0].n, 8 + 40 * 4);
+        let x: Vec<f64> = (0..=200).map(|i| f64::from(i) / 200.0).collect();
+        assert!(max_diff(&c, &e, &x) <= 1e-14, "{}", max_diff(&c, &e, &x));
+    }
+
+    /// No cap on `times` but the multiplicity rule: a degree-64 curve (the
+    /// highest degree) takes a knot 64 times, and one more is refused with
+    /// the argument and the real numbers.
+    #[test]
+    fn insertion_is_limited_by_the_multiplicity_rule_alone() {
+        let p = 64;
+        let c = curve(p, &clamped_knots(p, &[0.5]));
+        let r = c.insert_knot(0, 0.25, 64).unwrap();
+        assert_eq!(r.dirs[0].n, c.dirs[0].n + 64);
+        let x: Vec<f64> = (0..=50).map(|i| f64::from(i) / 50.0).collect();
+        assert!(max_diff(&c, &r, &x) <= 1e-12, "{}", max_diff(&c, &r, &x));
+        let e = c.insert_knot(0, 0.5, 64).unwrap_err().to_string();
+        assert!(
+            e.starts_with("times: ")
+                && e.contains("knot 0.5 would have multiplicity 65 (1 + 64 inserted)")
+                && e.contains("at most 64 times for degree 64"),
+            "{e}"
+        );
+        let e = c.refine(0, &[0.5; 70]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("values: ") && e.contains("multiplicity 71 (1 + 70"),
+            "{e}"
+        );
+    }
+
+    /// `elevate_degree` has no cap of its own on `times`: the degree rule and
+    /// the size limit decide, before the work.
+    #[test]
+    fn elevation_is_limited_by_the_degree_rule_and_the_size_limit() {
+        let c = curve(3, &clamped_knots(3, &[0.5]));
+        assert_eq!(c.elevate_degree(0, 61).unwrap().dirs[0].degree, 64);
+        let e = c.elevate_degree(0, 62).unwrap_err().to_string();
+        assert!(e.contains("65"), "{e}");
+        let e = c.elevate_degree(0, i64::MAX).unwrap_err().to_string();
+        assert!(e.contains("degree"), "{e}");
+    }
+
+    /// Split, clamp and reversal are operators on the identity like the
+    /// others: a closed direction splits into parts that join, reverses
+    /// into the mirrored spline, and clamps into the same geometry.
+    #[test]
+    fn split_clamp_and_reverse_of_a_closed_direction() {
+        let s = crate::tensor::test_support::wavy_solid(5, 2, true, [false, true, false]);
+        let (lo, hi) = s.dirs[1].domain();
+        let mid = lo + 0.3 * (hi - lo);
+        let (a, b) = s.split(1, mid).unwrap();
+        let c = s.clamped().unwrap();
+        let r = s.reverse(1).unwrap();
+        assert!(r.dirs[1].closed && !c.dirs[1].closed);
+        for i in 0..40 {
+            let u = f64::from(i) / 39.0;
+            let v = lo + (hi - lo) * (f64::from(i) * 0.618_034).fract();
+            let w = (f64::from(i) * 0.414_214).fract();
+            let want = s.evaluate(&[u, v, w]).unwrap();
+            let part = if v <= mid { &a } else { &b };
+            for got in [
+                part.evaluate(&[u, v, w]).unwrap(),
+                c.evaluate(&[u, v, w]).unwrap(),
+                r.evaluate(&[u, lo + hi - v, w]).unwrap(),
+            ] {
+                for k in 0..3 {
+                    assert!((got[k] - want[k]).abs() <= 1e-13, "{got:?} vs {want:?}");
+                }
+            }
         }
     }
 

@@ -369,6 +369,40 @@ impl FatCurve {
         }
     }
 
+    /// The same curve traversed backwards, `r'(x) = r(lo + hi - x)` on its
+    /// domain `[lo, hi]`: the points in reverse order, the knots mirrored
+    /// (the domain ends swap exactly).
+    pub fn reversed(&self) -> FatCurve {
+        let (lo, hi) = (self.knots[self.p], self.knots[self.n()]);
+        let knots = self
+            .knots
+            .iter()
+            .rev()
+            .map(|&k| {
+                if k == lo {
+                    hi
+                } else if k == hi {
+                    lo
+                } else {
+                    (lo + hi) - k
+                }
+            })
+            .collect();
+        let pts = self
+            .pts
+            .chunks_exact(self.l)
+            .rev()
+            .flatten()
+            .copied()
+            .collect();
+        FatCurve {
+            p: self.p,
+            knots,
+            pts,
+            l: self.l,
+        }
+    }
+
     /// Splits a clamped curve at `x` strictly inside its domain into the parts
     /// over `[lo, x]` and `[x, hi]`, both clamped.
     pub fn split(&self, x: f64) -> (FatCurve, FatCurve) {
