@@ -3,6 +3,7 @@ malformed files, each with its expected message."""
 
 import json
 import os
+import re
 
 import numpy as np
 import pytest
@@ -91,6 +92,25 @@ def _edit(fn):
     return json.dumps(d)
 
 
+def test_every_degree_the_core_builds_is_saved_and_loaded(tmp_path):
+    # the degree rule is the core's alone: the highest degree it builds goes
+    # through a file bit for bit, and a file with one it does not build is
+    # refused with the core's own message (the reader had a copy of the rule)
+    top = bsolid._limits.MAX_DEGREE
+    c = bsolid.BSplineCurve(np.random.default_rng(1).random((top + 3, 2)), degree=top)
+    path = tmp_path / "c.json"
+    io.save(path, c)
+    _same_bits(io.load(path), c)
+    with pytest.raises(ValueError) as core:
+        bsolid.BSplineCurve(np.zeros((top + 3, 2)), degree=top + 1)
+    d = json.loads(path.read_text())
+    d["items"][0]["degree"] = [top + 1]
+    d["items"][0]["knots"] = [[0.0] * (top + 2) + [0.5] + [1.0] * (top + 2)]
+    path.write_text(json.dumps(d))
+    with pytest.raises(io.FileFormatError, match=r"items\[0\]: " + re.escape(str(core.value)) + "$"):
+        io.load(path)
+
+
 CORPUS = [
     ("malformed", '{"format": "bsolid", "version": 1, "items": [', r"malformed JSON at line 1 column \d+.*\(the file is truncated\)"),
     ("garbage", "this is not json", r"malformed JSON at line 1 column 1"),
@@ -110,9 +130,9 @@ CORPUS = [
     ("ragged", _edit(lambda d: d["items"][0]["control_points"][1][1].pop()), r"items\[0\]\.control_points\[1\] .*not rectangular|control_points\[1\]\[1\] has shape"),
     ("too shallow", _edit(lambda d: d["items"][0].update(control_points=[[1.0, 2.0]])), r"items\[0\]\.control_points\[0\]\[0\] must be an array, got float"),
     ("weights shape", _edit(lambda d: d["items"][0].update(weights=[[1.0, 1.0], [1.0, 1.0]])), r"items\[0\]\.weights\[0\]\[0\] must be an array"),
-    ("knot count", _edit(lambda d: d["items"][0]["knots"][2].pop()), r"items\[0\]\.knots\[2\] has 3 knots, but 2 control points of degree 1 need 4"),
+    ("knot count", _edit(lambda d: d["items"][0]["knots"][2].pop()), r"items\[0\]: w-direction has 2 control points and degree 1, so it needs 4 knots, got 3$"),
     ("degree type", _edit(lambda d: d["items"][0]["degree"].__setitem__(0, 1.5)), r"items\[0\]\.degree\[0\] must be an integer, got float"),
-    ("degree absurd", _edit(lambda d: d["items"][0]["degree"].__setitem__(0, 10**9)), r"items\[0\]\.degree\[0\] must be in \[0, 64\]"),
+    ("degree absurd", _edit(lambda d: d["items"][0]["degree"].__setitem__(0, 10**9)), r"items\[0\]: u-direction degree must be at most 64, got 1000000000$"),
     ("bad weight", _edit(lambda d: d["items"][0]["weights"][0][0].__setitem__(0, -1.0)), r"items\[0\]: weights must be positive, got -1 at \[0, 0, 0\]"),
     ("decreasing knots", _edit(lambda d: d["items"][0]["knots"].__setitem__(0, [0.0, 1.0, 0.5, 1.0])), r"items\[0\]: u-direction knots must be non-decreasing"),
     ("items empty", _edit(lambda d: d.update(items=[])), r"items must hold at least one spline"),

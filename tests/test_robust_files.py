@@ -269,7 +269,7 @@ PEERS = [
     ("geomdl string size", _g(lambda d: d.update(size_v="3")), r"shape\.data\[0\]\.size_v must be an integer, got a string"),
     ("geomdl float size", _g(lambda d: d.update(size_v=3.0)), r"shape\.data\[0\]\.size_v must be an integer, got float"),
     ("geomdl string knot", _g(lambda d: d["knotvector_v"].__setitem__(3, "1")), r"shape\.data\[0\]\.knotvector_v\[3\] must be a number, got a string"),
-    ("geomdl knot count", _g(lambda d: d["knotvector_v"].pop()), r"shape\.data\[0\]\.knotvector_v has 5 knots, but size_v 3 and degree_v 2 need 6"),
+    ("geomdl knot count", _g(lambda d: d["knotvector_v"].pop()), r"shape\.data\[0\]: v-direction has 3 control points and degree 2, so it needs 6 knots, got 5$"),
     ("geomdl ragged", _g(lambda d: d["control_points"]["points"][2].pop()), r"shape\.data\[0\]\.control_points\.points\[2\] has shape \(2,\).*not rectangular"),
     ("geomdl dimension", _g(lambda d: d.update(dimension=2)), r"shape\.data\[0\]\.dimension is 2, but the points have 3 coordinates"),
     ("geomdl weights count", _g(lambda d: d["control_points"].update(weights=[1.0] * 5)),

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 __all__ = ["Cell", "ValidityReport"]
 
 
@@ -41,19 +39,11 @@ class ValidityReport:
     cells: int = 0
 
     @classmethod
-    def from_cells(cls, raw, solid):
-        cells = [Cell(tuple(i), tuple(map(tuple, b)), lo, hi, tuple(a), mb) for i, b, lo, hi, a, mb in raw]
-        lo = min(c.min_det for c in cells)
-        hi = max(c.max_det for c in cells)
-        orientation = 1 if abs(hi) >= abs(lo) else -1
-        size = max(1.0, float(np.abs(solid.control_points).max()))
-        eps = 1e-12 * size**3
-        if orientation > 0:
-            folded = [c for c in cells if not (c.min_det > eps)]
-        else:
-            folded = [c for c in cells if not (c.max_det < -eps)]
-        degenerate = [c for c in cells if c.min_abs_boundary <= eps]
-        return cls(not folded, orientation, lo, hi, folded, degenerate, len(cells))
+    def _from_core(cls, v):
+        """The report from the core's classification (``_core`` ``validity``)."""
+        valid, orientation, lo, hi, folded, degenerate, raw = v
+        cells = [Cell(tuple(i), tuple(map(tuple, b)), a, z, tuple(m), mb) for i, b, a, z, m, mb in raw]
+        return cls(valid, orientation, lo, hi, [cells[i] for i in folded], [cells[i] for i in degenerate], len(cells))
 
     def __str__(self):
         head = f"{'valid' if self.valid else 'NOT valid'}: {self.cells} cells, det J in [{self.min_det:.4g}, {self.max_det:.4g}]"

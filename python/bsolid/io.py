@@ -387,8 +387,6 @@ def _item(d, where, count):
     for i, p in enumerate(deg):
         if isinstance(p, bool) or not isinstance(p, int):
             raise FileFormatError(f"{where}.degree[{i}] must be an integer, got {_kind(p)}")
-        if not 0 <= p <= 64:
-            raise FileFormatError(f"{where}.degree[{i}] must be in [0, 64], got {p}")
     if cl is None:
         cl = [False] * nd
     for i, c in enumerate(cl):
@@ -400,11 +398,6 @@ def _item(d, where, count):
     weights = None if w is None else _array(w, nd, f"{where}.weights", count)
     if weights is not None and weights.shape != cp.shape[:-1]:
         raise FileFormatError(f"{where}.weights has shape {weights.shape}, but control_points has the net shape {cp.shape[:-1]}")
-    for i, k in enumerate(knots):
-        n = cp.shape[i]
-        want = n + 2 * deg[i] + 1 if cl[i] else n + deg[i] + 1
-        if len(k) != want:
-            raise FileFormatError(f"{where}.knots[{i}] has {len(k)} knots, but {n} control points of degree {deg[i]} need {want}")
     name = d.get("name")
     if name is not None and not isinstance(name, str):
         raise FileFormatError(f"{where}.name must be a string or null, got {_kind(name)}")
@@ -566,7 +559,7 @@ def _geomdl_one(d, where, nd, count):
     if "type" in d and d["type"] != "spline":
         raise FileFormatError(f"{where}.type must be 'spline', got {d['type']!r}")
     suffix = [""] if nd == 1 else ["_u", "_v", "_w"][:nd]
-    deg = [_integer(_field(d, f"degree{x}", where, None), f"{where}.degree{x}", 0, 64) for x in suffix]
+    deg = [_integer(_field(d, f"degree{x}", where, None), f"{where}.degree{x}") for x in suffix]
     knots = [_array(_field(d, f"knotvector{x}", where, None), 1, f"{where}.knotvector{x}", count) for x in suffix]
     cpd = _field(d, "control_points", where, dict)
     pts = _array(_field(cpd, "points", f"{where}.control_points", None), 2, f"{where}.control_points.points", count)
@@ -583,10 +576,6 @@ def _geomdl_one(d, where, nd, count):
         if need != npts:
             grid = " x ".join(f"size{x} {n}" for x, n in zip(suffix, sizes))
             raise FileFormatError(f"{where}.control_points.points has {npts} points, but {grid} need {need}")
-    for x, n, p, k in zip(suffix, sizes, deg, knots):
-        if len(k) != n + p + 1:
-            what = f"{npts} control points" if nd == 1 else f"size{x} {n}"
-            raise FileFormatError(f"{where}.knotvector{x} has {len(k)} knots, but {what} and degree{x} {p} need {n + p + 1}")
     w = cpd.get("weights")
     weights = None
     if w is not None:
@@ -688,7 +677,8 @@ def _splinepy_one(d, where, count):
         pd = _integer(d["para_dim"], f"{where}.para_dim")
         if pd != nd:
             raise FileFormatError(f"{where}.para_dim is {pd}, but degrees has {nd} entries")
-    deg = [_integer(p, f"{where}.degrees[{k}]", 0, 64) for k, p in enumerate(degl)]
+    # the counts of control points follow from the knots (the core checks the degree)
+    deg = [_integer(p, f"{where}.degrees[{k}]", 0) for k, p in enumerate(degl)]
     kvl = _field(d, "knot_vectors", where, list)
     if len(kvl) != nd:
         raise FileFormatError(f"{where}.knot_vectors has {len(kvl)} entries, but degrees has {nd}")

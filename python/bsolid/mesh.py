@@ -33,7 +33,7 @@ __all__ = ["QuadMesh", "HexMesh", "make_mesh", "make_polyhedrons", "HEX_FACES"]
 
 #: The six faces of a VTK hexahedron as vertex positions, each counter-clockwise
 #: seen from outside a cell of positive volume (bottom, top, then the sides).
-HEX_FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
+HEX_FACES = np.array(_core.HEX_FACES)
 
 
 def _edges(faces):
@@ -317,20 +317,13 @@ def _from_dict(d, point_data):
 
 def _grid_mesh(grid, axes, closed, tol, name):
     g = as_float_array(grid, "grid")
-    if g.ndim != axes + 1:
-        want = "(m, n, dim)" if axes == 2 else "(l, m, n, 3)"
-        raise ValueError(f"grid for {name} must have shape {want}, got shape {g.shape}")
-    if min(g.shape[:axes]) < 2:
-        raise ValueError(f"grid for {name} needs at least 2 points along every axis, got shape {g.shape}")
-    if not np.isfinite(g).all():
-        raise ValueError(f"grid for {name} must be finite")
     cl = per_direction(closed, axes, "closed", scalar=as_bool)
     if tol is not None:
         t = as_float_array(tol, "tol")
         if t.ndim != 0:
             raise ValueError(f"tol must be one number, got shape {t.shape}")
         tol = float(t)
-    return _from_dict(_core.mesh_from_grid(g, cl, tol), {})
+    return _from_dict(_core.mesh_from_grid(name, axes, g, cl, tol), {})
 
 
 def make_mesh(grid, closed=False, tol=None) -> QuadMesh:

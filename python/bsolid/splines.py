@@ -632,13 +632,9 @@ class BSplineSolid(_TensorProduct):
 
         ``points_per_span``: one count or one per direction; default ``2 p + 1``
         per direction (plus 6 for a rational solid)."""
-        if points_per_span is None:
-            extra = 6 if self.rational else 0
-            nq = [2 * p + 1 + extra for p in self.degree]
-        else:
+        nq = None
+        if points_per_span is not None:
             nq = [as_int(k, "points_per_span", minimum=0) for k in np.broadcast_to(np.asarray(points_per_span, dtype=object), (3,))]
-            if min(nq) < 1:
-                raise ValueError(f"points_per_span must be at least 1, got {nq}")
         return self._s.quadrature(nq)
 
     def integrate(self, f, points_per_span=None):
@@ -662,7 +658,7 @@ class BSplineSolid(_TensorProduct):
         vanishes on the cell boundary, like a collapsed axis or pole)."""
         from .analysis import ValidityReport
 
-        return ValidityReport.from_cells(self._s.cell_jacobians(as_int(samples, "samples", minimum=1)), self)
+        return ValidityReport._from_core(self._s.validity(as_int(samples, "samples", minimum=1)))
 
     def is_valid(self) -> bool:
         """True when no knot-span cell is folded (see :meth:`validity_report`)."""
@@ -687,9 +683,7 @@ class BSplineSolid(_TensorProduct):
         if pts.ndim == 0 or pts.shape[-1] != 3:
             raise ValueError(f"points must have shape (..., 3), got shape {pts.shape}")
         lead = pts.shape[:-1]
-        if tol is None:
-            tol = 1e-12 * max(1.0, float(np.abs(self.control_points).max()))
-        params, conv, dist = self._s.invert(pts.reshape(-1, 3), float(tol))
+        params, conv, dist = self._s.invert(pts.reshape(-1, 3), None if tol is None else float(tol))
         return params.reshape(*lead, 3), np.array(conv, dtype=bool).reshape(lead), dist.reshape(lead)
 
     def contains(self, points, tol=None) -> np.ndarray:
@@ -700,16 +694,7 @@ class BSplineSolid(_TensorProduct):
         """The twelve boundary curves: four along u (at (v, w) = (v0, w0), (v1, w0),
         (v0, w1), (v1, w1)), then four along v (at (u, w) in the same pattern),
         then four along w (at (u, v))."""
-        out = []
-        for d in range(3):
-            a, b = [e for e in range(3) if e != d]
-            (alo, ahi), (blo, bhi) = self.domain[a], self.domain[b]
-            for bv in (blo, bhi):
-                for av in (alo, ahi):
-                    # fix b first, then a (its index drops by one if a > b)
-                    surf = self.iso(b, bv)
-                    out.append(surf.iso(a if a < b else a - 1, av))
-        return out
+        return [_wrap(e) for e in self._s.edges()]
 
 
 def basis(degree, knots, index, t, deriv=0):

@@ -258,6 +258,74 @@ impl TensorSpline {
         })
     }
 
+    /// The default of [`Self::quadrature`]: per direction `2 p + 1` points
+    /// per span (exact for `det J` of a polynomial solid), plus
+    /// [`RATIONAL_EXTRA_POINTS`] for a rational one.
+    pub fn default_quadrature_points(&self) -> [usize; 3] {
+        self.base_order(if self.is_rational() {
+            RATIONAL_EXTRA_POINTS
+        } else {
+            0
+        })
+    }
+
+    /// The default tolerance of [`Self::invert`]: [`INVERT_RELATIVE_TOL`]
+    /// times the size of the control net (its largest coordinate, at least 1).
+    pub fn default_invert_tol(&self) -> f64 {
+        let size = self
+            .control_points()
+            .iter()
+            .fold(1.0f64, |m, x| m.max(x.abs()));
+        INVERT_RELATIVE_TOL * size
+    }
+
+    /// The validity of a solid from [`Self::cell_jacobians`] with `samples`
+    /// interior points per direction and cell: its orientation (the sign of
+    /// the `det J` of larger magnitude), the cells folded (whose interior
+    /// samples do not all have that sign beyond [`DET_RELATIVE_TOL`] times the
+    /// net's size cubed) and the degenerate ones (whose `|det J|` vanishes to
+    /// that tolerance on the boundary: a collapsed face, axis or pole).
+    ///
+    /// # Errors
+    /// As [`Self::cell_jacobians`].
+    pub fn validity(&self, samples: usize) -> Result<Validity> {
+        let cells = self.cell_jacobians(samples)?;
+        let lo = cells
+            .iter()
+            .fold(f64::INFINITY, |m, c| m.min(c.min_interior));
+        let hi = cells
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, c| m.max(c.max_interior));
+        let orientation: i8 = if hi.abs() >= lo.abs() { 1 } else { -1 };
+        let size = self
+            .control_points()
+            .iter()
+            .fold(1.0f64, |m, x| m.max(x.abs()));
+        let eps = DET_RELATIVE_TOL * size * size * size;
+        let folded: Vec<usize> = (0..cells.len())
+            .filter(|&i| {
+                let c = &cells[i];
+                if orientation > 0 {
+                    !(c.min_interior > eps)
+                } else {
+                    !(c.max_interior < -eps)
+                }
+            })
+            .collect();
+        let degenerate = (0..cells.len())
+            .filter(|&i| cells[i].min_abs_boundary <= eps)
+            .collect();
+        Ok(Validity {
+            valid: folded.is_empty(),
+            orientation,
+            min_det: lo,
+            max_det: hi,
+            folded,
+            degenerate,
+            cells,
+        })
+    }
+
     /// Points per span that integrate `det J` and `x det J` exactly for a
     /// polynomial solid (`2 p + 1`), plus `extra`.
     fn base_order(&self, extra: usize) -> [usize; 3] {
@@ -1041,6 +1109,37 @@ fn ls_step(
         dx[idx[x]] = y[x] / scale[x];
     }
     dx.iter().all(|d| d.is_finite()).then_some(dx)
+}
+
+/// Gauss points per span that [`TensorSpline::default_quadrature_points`]
+/// adds for a rational solid.
+pub const RATIONAL_EXTRA_POINTS: usize = 6;
+
+/// The default tolerance of [`TensorSpline::invert`], relative to the size
+/// of the control net.
+pub const INVERT_RELATIVE_TOL: f64 = 1e-12;
+
+/// The tolerance on `det J` of [`TensorSpline::validity`], relative to the
+/// size of the control net cubed.
+pub const DET_RELATIVE_TOL: f64 = 1e-12;
+
+/// The validity of a solid ([`TensorSpline::validity`]).
+#[derive(Debug, Clone)]
+pub struct Validity {
+    /// No cell is folded.
+    pub valid: bool,
+    /// +1 for `det J > 0` (right-handed), -1 for negative.
+    pub orientation: i8,
+    /// The smallest interior `det J` over all cells.
+    pub min_det: f64,
+    /// The largest interior `det J` over all cells.
+    pub max_det: f64,
+    /// Indices in `cells` of the folded cells.
+    pub folded: Vec<usize>,
+    /// Indices in `cells` of the cells with a degenerate boundary.
+    pub degenerate: Vec<usize>,
+    /// Every cell's statistics.
+    pub cells: Vec<CellJacobian>,
 }
 
 /// `det J` statistics of one knot-span cell.

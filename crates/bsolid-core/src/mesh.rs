@@ -320,6 +320,37 @@ fn coincidence_classes(
     class
 }
 
+/// The paper's `MakeMesh` (`axes == 2`, a grid `(m, n, dim)`) or
+/// `MakePolyhedrons` (`axes == 3`, a grid `(l, m, n, 3)`), `name` the
+/// function the user called: `shape` is the grid array's whole shape, and
+/// [`grid_mesh`] does the rest.
+///
+/// # Errors
+/// A grid with other than `axes + 1` axes (or, for polyhedrons, points of
+/// other than 3 coordinates), and the errors of [`grid_mesh`].
+pub fn mesh_of_grid(
+    name: &str,
+    axes: usize,
+    grid: &[f64],
+    shape: &[usize],
+    closed: &[bool],
+    tol: Option<f64>,
+) -> Result<GridMesh> {
+    let want = if axes == 2 {
+        "(m, n, dim)"
+    } else {
+        "(l, m, n, 3)"
+    };
+    if shape.len() != axes + 1 || (axes == 3 && shape[3] != 3) {
+        return Err(Error::Shape {
+            param: format!("grid for {name}"),
+            expected: format!("shape {want}"),
+            got: shape.to_vec(),
+        });
+    }
+    grid_mesh(grid, &shape[..axes], shape[axes], closed, tol)
+}
+
 /// Builds the mesh of a grid of `shape` (2 or 3 axes) of points with `dim`
 /// coordinates each (C order).
 ///

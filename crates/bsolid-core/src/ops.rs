@@ -858,6 +858,38 @@ impl TensorSpline {
         }
         Ok(out)
     }
+
+    /// The twelve boundary curves of a solid: four along u (at (v, w) =
+    /// (v0, w0), (v1, w0), (v0, w1), (v1, w1)), then four along v (at (u, w)
+    /// in the same pattern), then four along w (at (u, v)); each is `iso` of
+    /// the face `iso` of the solid.
+    ///
+    /// # Errors
+    /// Not a solid.
+    pub fn edges(&self) -> Result<Vec<TensorSpline>> {
+        if self.ndir != 3 {
+            return Err(Error::NeedsKind {
+                op: "edges",
+                expected: "a solid",
+                ndir: self.ndir,
+                dim: self.dim,
+            });
+        }
+        let mut out = Vec::with_capacity(12);
+        for d in 0..3 {
+            let others: Vec<usize> = (0..3).filter(|&e| e != d).collect();
+            let (a, b) = (others[0], others[1]);
+            let ((alo, ahi), (blo, bhi)) = (self.dirs[a].domain(), self.dirs[b].domain());
+            for bv in [blo, bhi] {
+                // fix b first, then a (a < b keeps its index)
+                let face = self.iso(b as i64, bv)?;
+                for av in [alo, ahi] {
+                    out.push(face.iso(a as i64, av)?);
+                }
+            }
+        }
+        Ok(out)
+    }
 }
 
 /// The rotation matrix (row-major) by `angle` radians: in the plane for

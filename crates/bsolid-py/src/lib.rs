@@ -355,12 +355,13 @@ impl PyTensorSpline {
     fn quadrature<'py>(
         &self,
         py: Python<'py>,
-        nq: [usize; 3],
+        nq: Option<[usize; 3]>,
     ) -> PyResult<(
         Bound<'py, PyArrayDyn<f64>>,
         Bound<'py, PyArrayDyn<f64>>,
         Bound<'py, PyArrayDyn<f64>>,
     )> {
+        let nq = nq.unwrap_or_else(|| self.inner.default_quadrature_points());
         let q = py
             .detach(|| self.inner.quadrature(nq))
             .map_err(value_error)?;
@@ -384,16 +385,27 @@ impl PyTensorSpline {
             Ok(())
         })
     }
+    /// `(valid, orientation, min_det, max_det, folded, degenerate, cells)`,
+    /// each cell `(index, bounds, min_det, max_det, argmin, min_abs_boundary)`.
     #[allow(clippy::type_complexity)]
-    fn cell_jacobians(
+    fn validity(
         &self,
         py: Python<'_>,
-        k: usize,
-    ) -> PyResult<Vec<([usize; 3], [(f64, f64); 3], f64, f64, [f64; 3], f64)>> {
-        let cells = py
-            .detach(|| self.inner.cell_jacobians(k))
+        samples: usize,
+    ) -> PyResult<(
+        bool,
+        i8,
+        f64,
+        f64,
+        Vec<usize>,
+        Vec<usize>,
+        Vec<([usize; 3], [(f64, f64); 3], f64, f64, [f64; 3], f64)>,
+    )> {
+        let v = py
+            .detach(|| self.inner.validity(samples))
             .map_err(value_error)?;
-        Ok(cells
+        let cells = v
+            .cells
             .into_iter()
             .map(|c| {
                 (
@@ -405,14 +417,23 @@ impl PyTensorSpline {
                     c.min_abs_boundary,
                 )
             })
-            .collect())
+            .collect();
+        Ok((
+            v.valid,
+            v.orientation,
+            v.min_det,
+            v.max_det,
+            v.folded,
+            v.degenerate,
+            cells,
+        ))
     }
     #[allow(clippy::type_complexity)]
     fn invert<'py>(
         &self,
         py: Python<'py>,
         points: PyReadonlyArrayDyn<'py, f64>,
-        tol: f64,
+        tol: Option<f64>,
     ) -> PyResult<(
         Bound<'py, PyArrayDyn<f64>>,
         Vec<bool>,
@@ -420,6 +441,7 @@ impl PyTensorSpline {
     )> {
         let n = points.shape().first().copied().unwrap_or(0);
         let p = slice(&points, "points")?;
+        let tol = tol.unwrap_or_else(|| self.inner.default_invert_tol());
         let r = py
             .detach(|| self.inner.invert(p, tol))
             .map_err(value_error)?;
@@ -488,6 +510,15 @@ impl PyTensorSpline {
             .map(|inner| Self { inner })
             .collect())
     }
+    fn edges(&self) -> PyResult<Vec<Self>> {
+        Ok(self
+            .inner
+            .edges()
+            .map_err(value_error)?
+            .into_iter()
+            .map(|inner| Self { inner })
+            .collect())
+    }
 }
 
 fn wrap(r: bsolid_core::Result<TensorSpline>) -> PyResult<PyTensorSpline> {
@@ -531,32 +562,22 @@ fn mesh_dict<'py>(
 /// The mesh of a grid of points (`MakeMesh` / `MakePolyhedrons`); `tol`
 /// None welds by the core's relative rule.
 #[pyfunction]
-#[pyo3(signature = (grid, closed, tol=None))]
+#[pyo3(signature = (name, axes, grid, closed, tol=None))]
 fn mesh_from_grid<'py>(
     py: Python<'py>,
+    name: &str,
+    axes: usize,
     grid: PyReadonlyArrayDyn<'py, f64>,
     closed: Vec<bool>,
     tol: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let shape = grid.shape().to_vec();
-    if shape.len() < 3 || shape.len() > 4 {
-        return Err(PyValueError::new_err(format!(
-            "grid must have shape (m, n, dim) or (l, m, n, dim), got {} axes",
-            shape.len()
-        )));
-    }
-    let nd = shape.len() - 1;
-    let dim = shape[nd];
-    if closed.len() != nd {
-        return Err(PyValueError::new_err(format!(
-            "closed must have one entry per grid axis ({nd}), got {}",
-            closed.len()
-        )));
-    }
     let g = slice(&grid, "grid")?;
     let m = py
-        .detach(|| bsolid_core::mesh::grid_mesh(g, &shape[..nd], dim, &closed, tol))
+        .detach(|| bsolid_core::mesh::mesh_of_grid(name, axes, g, &shape, &closed, tol))
         .map_err(value_error)?;
+    let nd = axes;
+    let dim = shape[nd];
     let d = mesh_dict(py, &m, dim, nd)?;
     d.set_item(
         "node_to_point",
@@ -733,6 +754,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(set_max_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(max_bytes, m)?)?;
     m.add("MAX_DEGREE", bsolid_core::limits::MAX_DEGREE)?;
+    m.add("HEX_FACES", bsolid_core::mesh::HEX_FACES.to_vec())?;
     m.add("DEFAULT_MAX_BYTES", bsolid_core::limits::DEFAULT_MAX_BYTES)?;
     m.add_function(wrap_pyfunction!(basis_function, m)?)?;
     m.add_function(wrap_pyfunction!(default_knots, m)?)?;
