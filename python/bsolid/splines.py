@@ -519,9 +519,7 @@ class BSplineCurve(_TensorProduct):
 def _mesh(spline, plot_points, per_span=None):
     from .mesh import _from_dict
 
-    ps = None if per_span is None else as_int(per_span, "per_span")
-    if ps is not None and ps < 1:
-        raise ValueError(f"per_span must be at least 1, got {ps}")
+    ps = None if per_span is None else as_int(per_span, "per_span", minimum=0)
     d = spline._s.mesh(spline._counts(plot_points), ps)
     data = {"uvw" if spline._NDIR == 3 else "uv": d["params"]}
     if "det" in d:
@@ -658,7 +656,7 @@ class BSplineSolid(_TensorProduct):
         vanishes on the cell boundary, like a collapsed axis or pole)."""
         from .analysis import ValidityReport
 
-        return ValidityReport._from_core(self._s.validity(as_int(samples, "samples", minimum=1)))
+        return ValidityReport._from_core(self._s.validity(as_int(samples, "samples", minimum=0)))
 
     def is_valid(self) -> bool:
         """True when no knot-span cell is folded (see :meth:`validity_report`)."""
