@@ -121,7 +121,7 @@ def test_derivative_against_central_differences(case, seed):
         ((2, [0, 0, 0, np.nan, 1, 1, 1], 0, 0.5), ValueError, r"knots must be finite, got NaN at \[3\]"),
         ((2, U, 0, np.nan), ValueError, r"t must be finite, got NaN at \[0\]"),
         ((2, U, 0, np.inf), ValueError, r"t must be finite, got inf"),
-        ((2, [0, 1], 0, 0.5), ValueError, r"knots of degree 2 must have at least degree \+ 2 = 4 entries, got 2"),
+        ((2, [0, 1], 0, 0.5), ValueError, r"^knots must have at least degree \+ 2 = 4 values for degree 2, got 2$"),
         ((2.0, U, 0, 0.5), TypeError, r"degree must be an integer, got float 2.0"),
         ((2, U, True, 0.5), TypeError, r"index must be an integer, got bool"),
         ((2, "abc", 0, 0.5), TypeError, r"knots must hold real numbers"),

@@ -137,7 +137,7 @@ def test_meshio_round_trip(tmp_path):
         (lambda: bsolid.make_polyhedrons(np.zeros((2, 2, 3))), ValueError, r"grid for make_polyhedrons must have shape \(l, m, n, 3\), got shape \(2, 2, 3\)"),
         (lambda: bsolid.make_mesh(np.zeros((1, 3, 2))), ValueError, r"^grid must have 2 or 3 axes of at least 2 points each, got shape \(1, 3\)$"),
         (lambda: bsolid.make_mesh(np.full((2, 2, 2), np.nan)), ValueError, r"must be finite"),
-        (lambda: shapes.box().mesh(plot_points=(1, 2, 2)), ValueError, r"plot_points must be at least 2 per direction, got 1"),
+        (lambda: shapes.box().mesh(plot_points=(1, 2, 2)), ValueError, r"^plot_points must be at least 2, got 1$"),
         (lambda: shapes.box().mesh(plot_points=(2, 2)), ValueError, r"plot_points must be one value or one per direction \(3\), got 2 values"),
     ],
 )

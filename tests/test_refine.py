@@ -179,15 +179,18 @@ def test_surface_boundary_order():
     "call, exc, match",
     [
         (lambda s: s.insert_knot("x", 0.5), ValueError, r"direction must be one of \['u', 'v', 'w'\]"),
-        (lambda s: s.insert_knot(3, 0.5), ValueError, r"direction must be one of \[\"u\", \"v\", \"w\"\] \(0 to 2\), got 3"),
-        (lambda s: s.insert_knot("u", 1.5), ValueError, r"u = 1.5 at values\[0\] is outside the u-direction domain \[0, 1\]"),
-        (lambda s: s.insert_knot("u", np.nan), ValueError, r"values must be finite"),
-        (lambda s: s.insert_knot("u", 0.5, times=-1), ValueError, r"times must be a non-negative integer, got -1"),
-        (lambda s: s.insert_knot("u", 0.5, times=2), ValueError, r"times too large: u-direction knot 0.5 has multiplicity 1; inserting it 2 more time\(s\) exceeds the limit of 2 for degree 2"),
-        (lambda s: s.insert_knot("u", 0.0), ValueError, r"exceeds the end limit of 3"),
-        (lambda s: s.elevate_degree("v", -1), ValueError, r"times must be an integer in \[0, 32\], got -1"),
+        (lambda s: s.insert_knot(3, 0.5), ValueError, r"direction must be 0, 1 or 2 \(u, v, w\) for a solid, got 3"),
+        (lambda s: s.insert_knot("u", 1.5), ValueError, r"u = 1.5 at value is outside the u-direction domain \[0, 1\]"),
+        (lambda s: s.insert_knot("u", np.nan), ValueError, r"value must be finite, got NaN"),
+        (lambda s: s.refine("u", [0.2, np.nan]), ValueError, r"values must be finite, got NaN at values\[1\]"),
+        (lambda s: s.insert_knot("u", 0.5, times=-1), ValueError, r"times must be at least 0, got -1"),
+        (lambda s: s.insert_knot("u", 0.5, times=2), ValueError, r"^times: u-direction knot 0.5 would have multiplicity 3 \(1 \+ 2 inserted\), but interior knots may repeat at most 2 times for degree 2$"),
+        (lambda s: s.insert_knot("u", 0.5, times=10**6), ValueError, r"^times: u-direction knot 0.5 would have multiplicity 1000001 \(1 \+ 1000000 inserted\)"),
+        (lambda s: s.refine("v", [0.5, 0.25, 0.5]), ValueError, r"^values: v-direction knot 0.5 would have multiplicity 3 \(1 \+ 2 inserted\), but interior knots may repeat at most 2 times"),
+        (lambda s: s.insert_knot("u", 0.0), ValueError, r"times: u-direction knot 0 would have multiplicity 4 \(3 \+ 1 inserted\), but end knots may repeat at most 3 times for degree 2"),
+        (lambda s: s.elevate_degree("v", -1), ValueError, r"times must be at least 0, got -1"),
         (lambda s: s.split("w", 1.0), ValueError, r"value must lie strictly inside the w-direction domain \(0, 1\), got 1"),
-        (lambda s: s.restrict([(0.5, 0.2), None, None]), ValueError, r"u-direction bounds must satisfy 0 <= lo < hi <= 1, got \(0.5, 0.2\)"),
+        (lambda s: s.restrict([(0.5, 0.2), None, None]), ValueError, r"^domain: u-direction bounds must satisfy 0 <= lo < hi <= 1, got \(0.5, 0.2\)$"),
         (lambda s: s.restrict([None, None]), ValueError, r"domain must have one \(lo, hi\) or None per direction \(3\), got 2"),
         (lambda s: s.iso("v", 2.0), ValueError, r"v = 2 at value is outside the v-direction domain"),
         (lambda s: s.translate([1, 2]), ValueError, r"vector must have 3 components, got shape \(2,\)"),
@@ -201,3 +204,19 @@ def test_bad_input(call, exc, match):
     s = bsolid.BSplineSolid(np.random.default_rng(0).normal(size=(4, 4, 4, 3)), degree=2)
     with pytest.raises(exc, match=match):
         call(s)
+
+
+@pytest.mark.parametrize(
+    "call, exc, match",
+    [
+        # a curve is the subject of its own messages, and has no iso-curves
+        (lambda c: c.insert_knot(0, 0.5, times=3), ValueError, r"^times: the curve's knot 0.5 would have multiplicity 4 \(1 \+ 3 inserted\), but interior knots may repeat at most 2 times for degree 2$"),
+        (lambda c: c.split(0, 1.0), ValueError, r"^value must lie strictly inside the curve's domain \(0, 1\), got 1$"),
+        (lambda c: c.iso(0, 0.5), ValueError, r"^iso needs a surface or a solid, got a curve in 2-D$"),
+        (lambda c: c.insert_knot(1, 0.5), ValueError, r"^direction must be 0 \(u\) for a curve, got 1$"),
+    ],
+)
+def test_bad_input_on_a_curve(call, exc, match):
+    c = bsolid.BSplineCurve(np.random.default_rng(0).normal(size=(4, 2)), degree=2)
+    with pytest.raises(exc, match=match):
+        call(c)

@@ -9,7 +9,7 @@ array([-0.25,  0.  ,  0.25,  0.5 ,  0.75,  1.  ,  1.25])
 >>> knots.validate([0, 0, 1, 1], n=3, degree=2)
 Traceback (most recent call last):
 ...
-ValueError: has 3 control points and degree 2, so it needs 6 knots, got 4
+ValueError: the spline has 3 control points and degree 2, so it needs 6 knots, got 4
 """
 
 from __future__ import annotations
