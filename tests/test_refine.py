@@ -220,3 +220,42 @@ def test_bad_input_on_a_curve(call, exc, match):
     c = bsolid.BSplineCurve(np.random.default_rng(0).normal(size=(4, 2)), degree=2)
     with pytest.raises(exc, match=match):
         call(c)
+
+
+def test_affine_maps_the_homogeneous_net():
+    # a NURBS solid: the points are the map of the points to a few ulps, the
+    # weights the same bits; a refined solid's net is not rebuilt from its
+    # rounded points, so the identity map changes no value by one bit
+    s = bsolid.shapes.torus().refine(direction=0, values=[0.3])
+    a = np.array([[0.8, -0.6, 0.1], [0.6, 0.8, -0.2], [0.05, 0.3, 1.7]])
+    b = np.array([1e3, -2.5, 0.125])
+    m = np.eye(4)
+    m[:3, :3], m[:3, 3] = a, b
+    t = s.transform(m)
+    assert t.weights.tobytes() == s.weights.tobytes()
+    want = s.control_points @ a.T + b
+    size = np.abs(s.control_points) @ np.abs(a).T + np.abs(b)
+    assert np.all(np.abs(t.control_points - want) <= 4 * np.finfo(float).eps * size)
+    x = np.random.default_rng(0).random((50, 3))
+    assert s.transform(np.eye(3)).evaluate(x).tobytes() == s.evaluate(x).tobytes()
+
+
+def test_elevation_by_forty_is_exact_and_quick():
+    import time
+
+    c = bsolid.BSplineCurve(np.random.default_rng(2).normal(size=(8, 2)), degree=3, knots=[0, 0, 0, 0, 0.2, 0.5, 0.5, 0.7, 1, 1, 1, 1])
+    t0 = time.perf_counter()
+    e = c.elevate_degree(times=40)
+    assert time.perf_counter() - t0 < 1.0
+    assert e.degree == 43
+    x = np.linspace(0, 1, 201)
+    assert np.max(np.abs(e.evaluate(x) - c.evaluate(x))) <= 1e-14 * np.abs(c.control_points).max()
+
+
+def test_insertion_times_are_bounded_by_the_multiplicity_rule_alone():
+    p = bsolid._limits.MAX_DEGREE
+    c = bsolid.BSplineCurve(np.random.default_rng(3).normal(size=(p + 2, 2)), degree=p)
+    r = c.insert_knot(0, 0.25, times=p)
+    assert len(r.knots) == len(c.knots) + p
+    with pytest.raises(ValueError, match=rf"^times: the curve's knot 0\.25 would have multiplicity {p + 1} \(0 \+ {p + 1} inserted\), but interior knots may repeat at most {p} times for degree {p}$"):
+        c.insert_knot(0, 0.25, times=p + 1)
