@@ -272,11 +272,15 @@ impl TensorSpline {
     /// The default tolerance of [`Self::invert`]: [`INVERT_RELATIVE_TOL`]
     /// times the size of the control net (its largest coordinate, at least 1).
     pub fn default_invert_tol(&self) -> f64 {
-        let size = self
-            .control_points()
+        INVERT_RELATIVE_TOL * self.net_size()
+    }
+
+    /// The size of the control net the tolerances scale with: its largest
+    /// coordinate, at least 1.
+    fn net_size(&self) -> f64 {
+        self.control_points()
             .iter()
-            .fold(1.0f64, |m, x| m.max(x.abs()));
-        INVERT_RELATIVE_TOL * size
+            .fold(1.0f64, |m, x| m.max(x.abs()))
     }
 
     /// The validity of a solid from [`Self::cell_jacobians`] with `samples`
@@ -297,10 +301,7 @@ impl TensorSpline {
             .iter()
             .fold(f64::NEG_INFINITY, |m, c| m.max(c.max_interior));
         let orientation: i8 = if hi.abs() >= lo.abs() { 1 } else { -1 };
-        let size = self
-            .control_points()
-            .iter()
-            .fold(1.0f64, |m, x| m.max(x.abs()));
+        let size = self.net_size();
         let eps = DET_RELATIVE_TOL * size * size * size;
         let folded: Vec<usize> = (0..cells.len())
             .filter(|&i| {
@@ -1173,6 +1174,31 @@ pub struct Inversion {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The defaults and the validity classification live here, not in
+    /// Python: a torus (a collapsed centre circle, negative orientation) is
+    /// valid with degenerate cells; a box is valid without; the defaults
+    /// follow the degree, the weights and the net's size.
+    #[test]
+    fn validity_and_defaults_are_the_cores() {
+        let t = crate::shapes::torus(3.0, 1.0, 0.0, std::f64::consts::TAU).unwrap();
+        let v = t.validity(4).unwrap();
+        assert!(v.valid && v.folded.is_empty(), "{v:?}");
+        assert_eq!(v.orientation, -1);
+        assert_eq!(v.degenerate.len(), v.cells.len());
+        assert!(v.max_det < 0.0 && v.min_det <= v.max_det);
+        let b = crate::shapes::make_box([0.0; 3], [2.0, 5.0, 1.0]).unwrap();
+        let v = b.validity(2).unwrap();
+        assert!(v.valid && v.degenerate.is_empty() && v.orientation == 1);
+        assert_eq!(b.default_invert_tol(), 5.0 * INVERT_RELATIVE_TOL);
+        let [p, q, r] = [0, 1, 2].map(|d| t.dirs[d].degree);
+        assert_eq!(
+            t.default_quadrature_points(),
+            [p, q, r].map(|p| 2 * p + 1 + RATIONAL_EXTRA_POINTS)
+        );
+        assert_eq!(b.default_quadrature_points(), [3, 3, 3]);
+        assert_eq!(b.edges().unwrap().len(), 12);
+    }
 
     #[test]
     fn gauss_rules_integrate_polynomials_exactly() {
