@@ -555,10 +555,14 @@ impl TensorSpline {
     /// Raises the degree of direction `direction` by `times` (blossoms by
     /// knot insertion, `refine.rs`); the geometry is unchanged to
     /// rounding. An unclamped open direction comes back
-    /// clamped at its domain ends; a closed one stays closed.
+    /// clamped at its domain ends; a closed one stays closed. Each raise by
+    /// one costs `O(p^2)` per new control point.
     ///
     /// # Errors
-    /// A bad direction or a negative `times`.
+    /// A bad direction, a negative `times`, a degree above
+    /// [`crate::limits::MAX_DEGREE`], a piecewise-constant direction of
+    /// several pieces, or a result above the size limit (checked before the
+    /// work).
     pub fn elevate_degree(&self, direction: i64, times: i64) -> Result<TensorSpline> {
         let axis = self.check_direction(direction)?;
         if times < 0 {
