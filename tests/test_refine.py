@@ -195,7 +195,7 @@ def test_surface_boundary_order():
         (lambda s: s.iso("v", 2.0), ValueError, r"v = 2 at value is outside the v-direction domain"),
         (lambda s: s.translate([1, 2]), ValueError, r"vector must have 3 components, got shape \(2,\)"),
         (lambda s: s.rotate(1.0, axis=(0, 0, 0)), ValueError, r"axis must be a non-zero vector"),
-        (lambda s: s.transform(np.ones((4, 4))), ValueError, r"matrix must be affine: its last row must be \(0, \.\.\., 0, 1\)"),
+        (lambda s: s.transform(np.ones((4, 4))), ValueError, r"^matrix must be affine: its last row must be \(0, \.\.\., 0, 1\), got \(1, 1, 1, 1\) \(a projective map would change the weights\)$"),
         (lambda s: s.transform(np.eye(2)), ValueError, r"matrix must be 3 x 3 or 4 x 4 for points of dimension 3, got 2 x 2"),
         (lambda s: s.insert_knot(None, 0.5), TypeError, r"direction is required for a BSplineSolid"),
     ],

@@ -396,6 +396,12 @@ pub enum Error {
         /// The size received, e.g. `2 x 3` or `8 values`.
         got: String,
     },
+    /// A `(dim + 1) x (dim + 1)` matrix whose last row is not `0 ... 0 1`.
+    #[error("matrix must be affine: its last row must be (0, ..., 0, 1), got {} (a projective map would change the weights)", fmt_vector(last_row))]
+    NotAffine {
+        /// The last row received.
+        last_row: Vec<f64>,
+    },
     /// A negative degree.
     #[error("{}degree must be a non-negative integer, got {degree}", dir.attr())]
     NegativeDegree {

@@ -943,46 +943,6 @@ pub fn rotation_matrix(dim: usize, angle: f64, axis: Option<&[f64]>) -> Result<V
     }
 }
 
-/// Splits a `(dim + 1) x (dim + 1)` affine matrix (last row `0 ... 0 1`) or a
-/// `dim x dim` linear one into `(A, b)`.
-///
-/// # Errors
-/// Any other size, or an affine matrix whose last row is not `0 ... 0 1`.
-pub fn split_affine(
-    dim: usize,
-    rows: usize,
-    cols: usize,
-    m: &[f64],
-) -> Result<(Vec<f64>, Vec<f64>)> {
-    if rows == dim && cols == dim {
-        return Ok((m.to_vec(), vec![0.0; dim]));
-    }
-    if rows == dim + 1 && cols == dim + 1 {
-        let last = &m[dim * (dim + 1)..];
-        if last[..dim].iter().any(|&x| x != 0.0) || last[dim] != 1.0 {
-            return Err(Error::Invalid {
-                param: "matrix".into(),
-                message: format!("must be affine: its last row must be (0, ..., 0, 1), got {last:?} (a projective map would change the weights)"),
-            });
-        }
-        let mut a = Vec::with_capacity(dim * dim);
-        let mut b = Vec::with_capacity(dim);
-        for i in 0..dim {
-            a.extend_from_slice(&m[i * (dim + 1)..i * (dim + 1) + dim]);
-            b.push(m[i * (dim + 1) + dim]);
-        }
-        return Ok((a, b));
-    }
-    Err(Error::Invalid {
-        param: "matrix".into(),
-        message: format!(
-            "must be {dim} x {dim} or {} x {} for points of dimension {dim}, got {rows} x {cols}",
-            dim + 1,
-            dim + 1
-        ),
-    })
-}
-
 /// The product of `apply_along`: the operator's non-zeros `nz` (per result
 /// row) applied to each of `outer` blocks of `src_block` values of the
 /// source net, in rows of `inner` values, appended to `net`.

@@ -676,7 +676,10 @@ fn rotation_matrix(dim: usize, angle: f64, axis: Option<Vec<f64>>) -> PyResult<V
     bsolid_core::ops::rotation_matrix(dim, angle, axis.as_deref()).map_err(value_error)
 }
 
-/// Splits an affine or linear matrix into (A, b).
+/// Splits a matrix as Python passes it (its shape and its values, row-major)
+/// into `(A, b)` for `TensorSpline::affine`: a `dim x dim` linear one, or a
+/// `(dim + 1) x (dim + 1)` affine one whose last row is `0 ... 0 1`. Parsing
+/// the user's matrix is the binding's; the messages are the core's variants.
 #[pyfunction]
 fn split_affine(
     dim: usize,
@@ -684,7 +687,36 @@ fn split_affine(
     cols: usize,
     m: Vec<f64>,
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
-    bsolid_core::ops::split_affine(dim, rows, cols, &m).map_err(value_error)
+    if rows.checked_mul(cols) != Some(m.len()) {
+        return Err(value_error(Error::DataLength {
+            param: "matrix".into(),
+            shape: vec![rows, cols],
+            expected: rows.saturating_mul(cols),
+            got: m.len(),
+        }));
+    }
+    if rows == dim && cols == dim {
+        return Ok((m, vec![0.0; dim]));
+    }
+    if rows != dim + 1 || cols != dim + 1 {
+        return Err(value_error(Error::MatrixSize {
+            dim,
+            got: format!("{rows} x {cols}"),
+        }));
+    }
+    let (body, last) = m.split_at(dim * cols);
+    if last[..dim].iter().any(|&x| x != 0.0) || last[dim] != 1.0 {
+        return Err(value_error(Error::NotAffine {
+            last_row: last.to_vec(),
+        }));
+    }
+    let mut a = Vec::with_capacity(dim * dim);
+    let mut b = Vec::with_capacity(dim);
+    for row in body.chunks_exact(cols) {
+        a.extend_from_slice(&row[..dim]);
+        b.push(row[dim]);
+    }
+    Ok((a, b))
 }
 
 /// `BSplineBasis[{degree, knots}, index, t]`, or its `deriv`-th derivative, at every t.
