@@ -75,6 +75,33 @@ fn unrolled_periods(n: usize, p: usize) -> usize {
     2 * (reach.div_ceil(n) + 1) + 1
 }
 
+/// The most values of the identity an operator is computed on at once
+/// (`open_operators`): 2^24, 128 MiB; a direction of up to 4096 control
+/// points takes one block.
+const OPERATOR_BLOCK: usize = 1 << 24;
+
+/// A linear operation along one direction: the new direction's degree and
+/// knots, and per new control point its non-zero coefficients `(old index,
+/// value)` in the old ones.
+struct Operator {
+    p: usize,
+    knots: Vec<f64>,
+    rows: Vec<Vec<(usize, f64)>>,
+}
+
+/// Appends to `rows` the non-zeros of the dense `r` (one row of `cols`
+/// values per entry of `rows`), their column indices shifted by `c0`.
+fn add_nonzeros(rows: &mut [Vec<(usize, f64)>], r: &[f64], cols: usize, c0: usize) {
+    for (row, vals) in rows.iter_mut().zip(r.chunks_exact(cols)) {
+        row.extend(
+            vals.iter()
+                .enumerate()
+                .filter(|&(_, &v)| v != 0.0)
+                .map(|(j, &v)| (c0 + j, v)),
+        );
+    }
+}
+
 /// The largest float below the finite `x`.
 fn below(x: f64) -> f64 {
     if x > 0.0 {
@@ -297,42 +324,79 @@ impl TensorSpline {
         })?;
         let knots = periodic_from_domain(&new_dom, np);
         let rows = n_new + np;
-        let window = &r.pts[o * n..(o + rows) * n];
+        let mut nz = vec![Vec::new(); rows];
+        add_nonzeros(&mut nz, &r.pts[o * n..(o + rows) * n], n, 0);
         let d = Direction::new(np, knots, n_new, true);
-        self.apply_along(axis, window, rows, n, d)
+        self.apply_along(axis, &nz, d)
     }
 
-    /// The matrix of the 1-D operation `op` along `axis`, with the net there
-    /// seen as an open spline (for a closed direction, its wrapped net and
-    /// knots): `op` run once on the identity, each control point a unit row,
-    /// so the result's point `i` holds the coefficients of new control point
-    /// `i` in the old ones.
-    fn open_operator<T>(&self, axis: usize, op: impl FnOnce(&FatCurve) -> T) -> Result<T> {
+    /// The sparse matrices of the 1-D operation `op` (one per curve it
+    /// returns) along `axis`, with the net there seen as an open spline (for
+    /// a closed direction, its wrapped net and knots): `op` run on the
+    /// identity, each control point a unit row, so the result's point `i`
+    /// holds the coefficients of new control point `i` in the old ones. A
+    /// long direction runs in blocks of identity columns (the operation is
+    /// the same on every column), so the identity never takes more than
+    /// [`OPERATOR_BLOCK`] values.
+    fn open_operators(
+        &self,
+        axis: usize,
+        op: impl Fn(&FatCurve) -> Vec<FatCurve>,
+    ) -> Result<Vec<Operator>> {
         let dir = &self.dirs[axis];
         let m = dir.n_net();
-        crate::limits::check(
-            &format!("{}-direction", DIRECTION_NAMES[axis]),
-            "the refinement operator (control points along it, squared)",
-            &[m, m],
-            8,
-        )?;
-        let mut eye = crate::limits::try_filled(m * m, 0.0)?;
-        for i in 0..m {
-            eye[i * m + i] = 1.0;
+        let block = if m * m <= OPERATOR_BLOCK {
+            m
+        } else {
+            (OPERATOR_BLOCK / m).max(1)
+        };
+        let mut out: Vec<Operator> = Vec::new();
+        for c0 in (0..m).step_by(block) {
+            let w = block.min(m - c0);
+            let mut eye = crate::limits::try_filled(m * w, 0.0)?;
+            for j in c0..c0 + w {
+                eye[j * w + j - c0] = 1.0;
+            }
+            let parts = op(&FatCurve {
+                p: dir.degree,
+                knots: dir.knots.clone(),
+                pts: eye,
+                l: w,
+            });
+            if out.is_empty() {
+                out = parts
+                    .iter()
+                    .map(|c| Operator {
+                        p: c.p,
+                        knots: c.knots.clone(),
+                        rows: vec![Vec::new(); c.n()],
+                    })
+                    .collect();
+            }
+            for (o, c) in out.iter_mut().zip(&parts) {
+                add_nonzeros(&mut o.rows, &c.pts, w, c0);
+            }
+            if c0 + w < m {
+                crate::limits::check_interrupt()?;
+            }
         }
-        Ok(op(&FatCurve {
-            p: dir.degree,
-            knots: dir.knots.clone(),
-            pts: eye,
-            l: m,
-        }))
+        Ok(out)
+    }
+
+    /// [`Self::open_operators`] for an operation that returns one curve.
+    fn open_operator(&self, axis: usize, op: impl Fn(&FatCurve) -> FatCurve) -> Result<Operator> {
+        let mut ops = self.open_operators(axis, |c| vec![op(c)])?;
+        ops.pop().ok_or(Error::Internal {
+            op: "refinement",
+            what: "the operation returned no curve",
+        })
     }
 
     /// The operator `r` from [`Self::open_operator`] applied along `axis`:
     /// direction `axis` becomes open with the knots of `r`.
-    fn apply_open(&self, axis: usize, r: &FatCurve) -> Result<TensorSpline> {
-        let d = Direction::new(r.p, r.knots.clone(), r.n(), false);
-        self.apply_along(axis, &r.pts, r.n(), r.l, d)
+    fn apply_open(&self, axis: usize, r: &Operator) -> Result<TensorSpline> {
+        let d = Direction::new(r.p, r.knots.clone(), r.rows.len(), false);
+        self.apply_along(axis, &r.rows, d)
     }
 
     /// Checks, before the work, that a net with `rows` control points along
@@ -365,25 +429,13 @@ impl TensorSpline {
     fn apply_along(
         &self,
         axis: usize,
-        r: &[f64],
-        rows: usize,
-        cols: usize,
+        nz: &[Vec<(usize, f64)>],
         dir: Direction,
     ) -> Result<TensorSpline> {
         let shape = net_shape(self);
         let outer: usize = shape[..axis].iter().product();
         let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
-        // non-zeros per row: the operator is banded
-        let nz: Vec<Vec<(usize, f64)>> = (0..rows)
-            .map(|i| {
-                (0..cols)
-                    .filter_map(|j| {
-                        let v = r[i * cols + j];
-                        (v != 0.0).then_some((j, v))
-                    })
-                    .collect()
-            })
-            .collect();
+        let rows = nz.len();
         // every row of the result is written once, in order: no zero-filling
         crate::limits::check(
             &format!("{}-direction", DIRECTION_NAMES[axis]),
@@ -395,7 +447,7 @@ impl TensorSpline {
         simd::dispatch(Apply {
             src_net: &self.net,
             net: &mut net,
-            nz: &nz,
+            nz,
             outer,
             src_block: shape[axis] * inner,
             inner,
@@ -656,10 +708,13 @@ impl TensorSpline {
             });
         }
         // a closed direction's wrapped net, clamped, is one open period
-        let (left, right) = self.open_operator(axis, |c| c.clamp().split(value))?;
+        let ops = self.open_operators(axis, |c| {
+            let (left, right) = c.clamp().split(value);
+            vec![left, right]
+        })?;
         Ok((
-            self.apply_open(axis, &left)?,
-            self.apply_open(axis, &right)?,
+            self.apply_open(axis, &ops[0])?,
+            self.apply_open(axis, &ops[1])?,
         ))
     }
 
@@ -721,7 +776,7 @@ impl TensorSpline {
         let dir = &self.dirs[axis];
         let r = self.open_operator(axis, FatCurve::reversed)?;
         let d = Direction::new(dir.degree, r.knots.clone(), dir.n, dir.closed);
-        self.apply_along(axis, &r.pts, r.n(), r.l, d)
+        self.apply_along(axis, &r.rows, d)
     }
 
     /// Exchanges two parametric directions.
@@ -1263,6 +1318,33 @@ mod tests {
         assert!(e.contains("65"), "{e}");
         let e = c.elevate_degree(0, i64::MAX).unwrap_err().to_string();
         assert!(e.contains("degree"), "{e}");
+    }
+
+    /// A direction longer than one block of the identity (4096 points) is
+    /// computed in blocks of columns: reversal, splitting and refinement of
+    /// a curve of 4500 control points give the same curve.
+    #[test]
+    fn a_long_direction_runs_in_blocks() {
+        let n = 4500;
+        let interior: Vec<f64> = (1..n - 3).map(|i| i as f64 / (n - 3) as f64).collect();
+        let c = curve(3, &clamped_knots(3, &interior));
+        let x: Vec<f64> = (0..=97).map(|i| f64::from(i) / 97.0).collect();
+        let mirrored: Vec<f64> = x.iter().map(|t| 1.0 - t).collect();
+        let r = c.reverse(0).unwrap();
+        let (vc, vr) = (c.evaluate(&x).unwrap(), r.evaluate(&mirrored).unwrap());
+        // the mirrored parameters and knots are rounded: times the speed, about n
+        let d = vc
+            .iter()
+            .zip(&vr)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(d <= 1e-11, "{d}");
+        let (a, b) = c.split(0, 0.37).unwrap();
+        let (lo, hi): (Vec<f64>, Vec<f64>) = x.iter().partition(|&&t| t <= 0.37);
+        assert!(max_diff(&c, &a, &lo) <= 1e-13 && max_diff(&c, &b, &hi) <= 1e-13);
+        let f = c.refine(0, &[0.123_456, 0.5, 0.987]).unwrap();
+        assert_eq!(f.dirs[0].n, n + 3);
+        assert!(max_diff(&c, &f, &x) <= 1e-13);
     }
 
     /// Split, clamp and reversal are operators on the identity like the
