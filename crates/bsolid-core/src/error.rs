@@ -728,6 +728,41 @@ pub enum Error {
     },
 }
 
+/// What kind of failure an [`Error`] is: a binding chooses its exception by it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ErrorKind {
+    /// The caller's input breaks a rule, or asks for more than the size limit.
+    Input,
+    /// The system refused an allocation below the limit.
+    OutOfMemory,
+    /// The computation was stopped at the user's request.
+    Interrupted,
+    /// A broken internal invariant: a bug, not the caller's mistake.
+    Internal,
+}
+
+impl Error {
+    /// The kind of failure (Python: `ValueError`, `MemoryError`,
+    /// `KeyboardInterrupt`, `RuntimeError`).
+    ///
+    /// # Examples
+    /// ```
+    /// use bsolid_core::{error::ErrorKind, Error};
+    /// let bug = Error::Internal { op: "refine", what: "the seam was lost" };
+    /// assert_eq!(bug.kind(), ErrorKind::Internal);
+    /// assert_eq!(Error::Interrupted.kind(), ErrorKind::Interrupted);
+    /// ```
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Error::OutOfMemory { .. } => ErrorKind::OutOfMemory,
+            Error::Interrupted => ErrorKind::Interrupted,
+            Error::Internal { .. } => ErrorKind::Internal,
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 /// The valid direction indices of a spline with `ndir` directions, in words.
 fn direction_choices(ndir: usize) -> String {
     match ndir {
@@ -835,6 +870,34 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "v-direction has 5 control points and degree 2, so it needs 8 knots, got 7"
+        );
+    }
+
+    #[test]
+    fn only_a_broken_invariant_is_internal() {
+        assert_eq!(
+            Error::Internal {
+                op: "refinement of a closed direction",
+                what: "the seam knot is missing from the refined knots",
+            }
+            .kind(),
+            ErrorKind::Internal
+        );
+        assert_eq!(
+            Error::OutOfMemory { bytes: 8.0 }.kind(),
+            ErrorKind::OutOfMemory
+        );
+        assert_eq!(Error::Interrupted.kind(), ErrorKind::Interrupted);
+        let too_large = Error::TooLarge {
+            param: "params".into(),
+            what: "the result".into(),
+            bytes: 1e20,
+            limit: 1,
+        };
+        assert_eq!(too_large.kind(), ErrorKind::Input);
+        assert_eq!(
+            Error::NoSuchDirection { value: 3, ndir: 3 }.kind(),
+            ErrorKind::Input
         );
     }
 

@@ -7,6 +7,7 @@
 //! The crate takes the workspace lints, `unsafe_code = "deny"` among them:
 //! `fill_new` alone allows it, for its two calls.
 
+use bsolid_core::error::ErrorKind;
 use bsolid_core::{basis, shapes, Error, SplineInput, TensorSpline};
 use numpy::{
     IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
@@ -26,10 +27,10 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 /// mistake), `ValueError` for everything else (a size above the limit
 /// included: it is the user's number that is too large).
 fn value_error(e: Error) -> PyErr {
-    match e {
-        Error::OutOfMemory { .. } => PyMemoryError::new_err(e.to_string()),
-        Error::Interrupted => PyKeyboardInterrupt::new_err(""),
-        Error::Internal { .. } => PyRuntimeError::new_err(e.to_string()),
+    match e.kind() {
+        ErrorKind::OutOfMemory => PyMemoryError::new_err(e.to_string()),
+        ErrorKind::Interrupted => PyKeyboardInterrupt::new_err(""),
+        ErrorKind::Internal => PyRuntimeError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }
