@@ -75,9 +75,9 @@ fn unrolled_periods(n: usize, p: usize) -> usize {
     2 * (reach.div_ceil(n) + 1) + 1
 }
 
-/// The most values of the identity an operator is computed on at once
-/// (`open_operators`): 2^24, 128 MiB; a direction of up to 4096 control
-/// points takes one block.
+/// The most values of the plain identity an operator is computed on at
+/// once (`plain_operators`, the fallback of `open_operators`): 2^24, 128
+/// MiB; a direction of up to 4096 control points takes one block.
 const OPERATOR_BLOCK: usize = 1 << 24;
 
 /// A linear operation along one direction: the new direction's degree and
@@ -100,6 +100,109 @@ fn add_nonzeros(rows: &mut [Vec<(usize, f64)>], r: &[f64], cols: usize, c0: usiz
                 .map(|(j, &v)| (c0 + j, v)),
         );
     }
+}
+
+/// The operators of `op` on the plain identity of `dir`'s net (see
+/// `open_operators`), in blocks of columns of at most [`OPERATOR_BLOCK`]
+/// values.
+fn plain_operators(
+    dir: &Direction,
+    op: &impl Fn(&FatCurve) -> Vec<FatCurve>,
+) -> Result<Vec<Operator>> {
+    let m = dir.n_net();
+    let block = if m * m <= OPERATOR_BLOCK {
+        m
+    } else {
+        (OPERATOR_BLOCK / m).max(1)
+    };
+    let mut out: Vec<Operator> = Vec::new();
+    for c0 in (0..m).step_by(block) {
+        let w = block.min(m - c0);
+        let mut eye = crate::limits::try_filled(m * w, 0.0)?;
+        for j in c0..c0 + w {
+            eye[j * w + j - c0] = 1.0;
+        }
+        let parts = op(&FatCurve {
+            p: dir.degree,
+            knots: dir.knots.clone(),
+            pts: eye,
+            l: w,
+        });
+        if out.is_empty() {
+            out = parts
+                .iter()
+                .map(|c| Operator {
+                    p: c.p,
+                    knots: c.knots.clone(),
+                    rows: vec![Vec::new(); c.n()],
+                })
+                .collect();
+        }
+        for (o, c) in out.iter_mut().zip(&parts) {
+            add_nonzeros(&mut o.rows, &c.pts, w, c0);
+        }
+        if c0 + w < m {
+            crate::limits::check_interrupt()?;
+        }
+    }
+    Ok(out)
+}
+
+/// The operators of `op` on the identity of `dir`'s net compressed to `k`
+/// columns and an index column (see `open_operators`), or `None` when a
+/// row's coefficients do not give back its mean index (a row wider than
+/// assumed).
+fn colored_operators(
+    dir: &Direction,
+    k: usize,
+    op: &impl Fn(&FatCurve) -> Vec<FatCurve>,
+) -> Result<Option<Vec<Operator>>> {
+    let m = dir.n_net();
+    let l = k + 1;
+    let mut eye = crate::limits::try_filled(m * l, 0.0)?;
+    for j in 0..m {
+        eye[j * l + j % k] = 1.0;
+        eye[j * l + k] = j as f64;
+    }
+    let parts = op(&FatCurve {
+        p: dir.degree,
+        knots: dir.knots.clone(),
+        pts: eye,
+        l,
+    });
+    let mut out = Vec::with_capacity(parts.len());
+    for c in &parts {
+        let mut rows = Vec::with_capacity(c.n());
+        for vals in c.pts.chunks_exact(l) {
+            let mean = vals[k];
+            let mut row: Vec<(usize, f64)> = Vec::new();
+            let mut back = 0.0;
+            for (color, &v) in vals[..k].iter().enumerate() {
+                if v == 0.0 {
+                    continue;
+                }
+                // the point of this column nearest the row's mean index
+                let shift = ((mean - color as f64) / k as f64).round();
+                let j = color as f64 + k as f64 * shift;
+                if !(0.0 <= j && j < m as f64) {
+                    return Ok(None);
+                }
+                back += v * j;
+                row.push((j as usize, v));
+            }
+            if !((back - mean).abs() <= 1e-9 * (m as f64)) {
+                return Ok(None);
+            }
+            row.sort_by_key(|&(j, _)| j);
+            rows.push(row);
+        }
+        out.push(Operator {
+            p: c.p,
+            knots: c.knots.clone(),
+            rows,
+        });
+    }
+    Ok(Some(out))
 }
 
 /// The largest float below the finite `x`.
@@ -334,53 +437,31 @@ impl TensorSpline {
     /// returns) along `axis`, with the net there seen as an open spline (for
     /// a closed direction, its wrapped net and knots): `op` run on the
     /// identity, each control point a unit row, so the result's point `i`
-    /// holds the coefficients of new control point `i` in the old ones. A
-    /// long direction runs in blocks of identity columns (the operation is
-    /// the same on every column), so the identity never takes more than
-    /// [`OPERATOR_BLOCK`] values.
+    /// holds the coefficients of new control point `i` in the old ones.
+    ///
+    /// Every such operation is local: a new point depends on at most
+    /// `3 p + 4` consecutive old ones (`p` the old degree: clamping and knot
+    /// insertion `p + 1`, elevation of the clamped curve `2 p + 3`, reversal
+    /// 1), and its coefficients sum to 1. So a long direction runs on a
+    /// compressed identity (`colored_operators`): old points `K` apart share
+    /// a column, and one more column holds each point's index, whose image
+    /// (the row's mean index) tells which of the points sharing a column a
+    /// coefficient belongs to. The cost is the new points times `K`, not
+    /// times the old ones; a row whose coefficients do not give back its
+    /// mean index is never accepted (the plain identity is used instead).
     fn open_operators(
         &self,
         axis: usize,
         op: impl Fn(&FatCurve) -> Vec<FatCurve>,
     ) -> Result<Vec<Operator>> {
         let dir = &self.dirs[axis];
-        let m = dir.n_net();
-        let block = if m * m <= OPERATOR_BLOCK {
-            m
-        } else {
-            (OPERATOR_BLOCK / m).max(1)
-        };
-        let mut out: Vec<Operator> = Vec::new();
-        for c0 in (0..m).step_by(block) {
-            let w = block.min(m - c0);
-            let mut eye = crate::limits::try_filled(m * w, 0.0)?;
-            for j in c0..c0 + w {
-                eye[j * w + j - c0] = 1.0;
-            }
-            let parts = op(&FatCurve {
-                p: dir.degree,
-                knots: dir.knots.clone(),
-                pts: eye,
-                l: w,
-            });
-            if out.is_empty() {
-                out = parts
-                    .iter()
-                    .map(|c| Operator {
-                        p: c.p,
-                        knots: c.knots.clone(),
-                        rows: vec![Vec::new(); c.n()],
-                    })
-                    .collect();
-            }
-            for (o, c) in out.iter_mut().zip(&parts) {
-                add_nonzeros(&mut o.rows, &c.pts, w, c0);
-            }
-            if c0 + w < m {
-                crate::limits::check_interrupt()?;
+        let k = 2 * (3 * dir.degree + 4) + 3;
+        if dir.n_net() > 2 * k {
+            if let Some(ops) = colored_operators(dir, k, &op)? {
+                return Ok(ops);
             }
         }
-        Ok(out)
+        plain_operators(dir, &op)
     }
 
     /// [`Self::open_operators`] for an operation that returns one curve.
@@ -1320,11 +1401,64 @@ mod tests {
         assert!(e.contains("degree"), "{e}");
     }
 
-    /// A direction longer than one block of the identity (4096 points) is
-    /// computed in blocks of columns: reversal, splitting and refinement of
-    /// a curve of 4500 control points give the same curve.
+    /// The compressed identity gives the plain identity's operators bit for
+    /// bit: knot insertion, clamping an unclamped direction, splitting,
+    /// elevation and reversal of directions of 200 points, degrees 0 to 4.
     #[test]
-    fn a_long_direction_runs_in_blocks() {
+    fn the_compressed_identity_gives_the_same_operators() {
+        for p in 0..=4usize {
+            let n = 200;
+            // unclamped, with a double knot
+            let mut knots: Vec<f64> = (0..n + p + 1).map(|i| i as f64 * 0.37).collect();
+            if p >= 2 {
+                knots[60] = knots[61];
+            }
+            let dir = Direction::new(p, knots.clone(), n, false);
+            let lo = knots[p];
+            let hi = knots[n];
+            let x = lo + 0.3 * (hi - lo);
+            type Op = Box<dyn Fn(&FatCurve) -> Vec<FatCurve>>;
+            let ops: Vec<Op> = vec![
+                Box::new(move |c: &FatCurve| vec![c.refine(&[x, x, lo + 0.71 * (hi - lo)])]),
+                Box::new(|c: &FatCurve| vec![c.clamp()]),
+                Box::new(move |c: &FatCurve| {
+                    let (a, b) = c.clamp().split(x);
+                    vec![a, b]
+                }),
+                Box::new(|c: &FatCurve| vec![c.reversed()]),
+                Box::new(move |c: &FatCurve| {
+                    vec![if p == 0 {
+                        c.clone()
+                    } else {
+                        c.clamp().elevate(5)
+                    }]
+                }),
+            ];
+            let k = 2 * (3 * p + 4) + 3;
+            for op in &ops {
+                let plain = plain_operators(&dir, op).unwrap();
+                let colored = colored_operators(&dir, k, op)
+                    .unwrap()
+                    .expect("rows within the band");
+                for (a, b) in plain.iter().zip(&colored) {
+                    assert_eq!(a.knots, b.knots);
+                    assert_eq!(a.rows.len(), b.rows.len());
+                    for (ra, rb) in a.rows.iter().zip(&b.rows) {
+                        let bits = |r: &[(usize, f64)]| {
+                            r.iter().map(|&(j, v)| (j, v.to_bits())).collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(ra), bits(rb), "degree {p}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// A long direction (4500 points, above the plain identity's block of
+    /// 4096) runs on the compressed identity: reversal, splitting and
+    /// refinement give the same curve.
+    #[test]
+    fn a_long_direction_gives_the_same_curve() {
         let n = 4500;
         let interior: Vec<f64> = (1..n - 3).map(|i| i as f64 / (n - 3) as f64).collect();
         let c = curve(3, &clamped_knots(3, &interior));
