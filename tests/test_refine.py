@@ -182,23 +182,26 @@ def test_surface_boundary_order():
         (lambda s: s.insert_knot(0.5), TypeError, r"insert_knot\(\) of a BSplineSolid takes the direction as a keyword, e\.g\. insert_knot\(u=\.\.\.\); got a positional value 0\.5"),
         (lambda s: s.insert_knot(), TypeError, r"insert_knot\(\) needs one of u=, v=, w="),
         (lambda s: s.insert_knot(u=[0.2, 0.3]), TypeError, r"u must be one number, got shape \(2,\); use refine\(\) for several"),
-        (lambda s: s.insert_knot(u=1.5), ValueError, r"u = 1.5 at values\[0\] is outside the u-direction domain \[0, 1\]"),
-        (lambda s: s.insert_knot(u=np.nan), ValueError, r"values must be finite"),
-        (lambda s: s.insert_knot(u=0.5, times=-1), ValueError, r"times must be a non-negative integer, got -1"),
-        (lambda s: s.insert_knot(u=0.5, times=2), ValueError, r"times too large: u-direction knot 0.5 has multiplicity 1; inserting it 2 more time\(s\) exceeds the limit of 2 for degree 2"),
-        (lambda s: s.insert_knot(u=0.0), ValueError, r"exceeds the end limit of 3"),
-        (lambda s: s.elevate_degree(v=-1), ValueError, r"times must be an integer in \[0, 32\], got -1"),
+        (lambda s: s.insert_knot(u=1.5), ValueError, r"u = 1.5 at value is outside the u-direction domain \[0, 1\]"),
+        (lambda s: s.insert_knot(u=np.nan), ValueError, r"value must be finite, got NaN"),
+        (lambda s: s.refine(u=[0.2, np.nan]), ValueError, r"values must be finite, got NaN at values\[1\]"),
+        (lambda s: s.insert_knot(u=0.5, times=-1), ValueError, r"times must be at least 0, got -1"),
+        (lambda s: s.insert_knot(u=0.5, times=2), ValueError, r"^times: u-direction knot 0.5 would have multiplicity 3 \(1 \+ 2 inserted\), but interior knots may repeat at most 2 times for degree 2$"),
+        (lambda s: s.insert_knot(u=0.5, times=10**6), ValueError, r"^times: u-direction knot 0.5 would have multiplicity 1000001 \(1 \+ 1000000 inserted\)"),
+        (lambda s: s.refine(v=[0.5, 0.25, 0.5]), ValueError, r"^values: v-direction knot 0.5 would have multiplicity 3 \(1 \+ 2 inserted\), but interior knots may repeat at most 2 times"),
+        (lambda s: s.insert_knot(u=0.0), ValueError, r"times: u-direction knot 0 would have multiplicity 4 \(3 \+ 1 inserted\), but end knots may repeat at most 3 times for degree 2"),
+        (lambda s: s.elevate_degree(v=-1), ValueError, r"times must be at least 0, got -1"),
         (lambda s: s.elevate_degree(), TypeError, r"elevate_degree\(\) needs one of u=, v=, w="),
         (lambda s: s.split(w=1.0), ValueError, r"value must lie strictly inside the w-direction domain \(0, 1\), got 1"),
         (lambda s: s.split(u=0.3, w=0.5), TypeError, r"split\(\) takes one direction at a time, got u=, w="),
-        (lambda s: s.restrict(u=(0.5, 0.2)), ValueError, r"u-direction bounds must satisfy 0 <= lo < hi <= 1, got \(0.5, 0.2\)"),
+        (lambda s: s.restrict(u=(0.5, 0.2)), ValueError, r"^domain: u-direction bounds must satisfy 0 <= lo < hi <= 1, got \(0.5, 0.2\)$"),
         (lambda s: s.restrict(u=(0.1, 0.2, 0.3)), ValueError, r"u must be a \(lo, hi\) pair, got shape \(3,\)"),
         (lambda s: s.iso(v=2.0), ValueError, r"v = 2 at value is outside the v-direction domain"),
         (lambda s: s.iso(u=0.5, v=0.5), TypeError, r"iso\(\) takes one direction at a time"),
         (lambda s: s.reverse(), TypeError, r"reverse\(\) needs one of u=, v=, w="),
         (lambda s: s.translate([1, 2]), ValueError, r"vector must have 3 components, got shape \(2,\)"),
         (lambda s: s.rotate(1.0, axis=(0, 0, 0)), ValueError, r"axis must be a non-zero vector"),
-        (lambda s: s.transform(np.ones((4, 4))), ValueError, r"matrix must be affine: its last row must be \(0, \.\.\., 0, 1\)"),
+        (lambda s: s.transform(np.ones((4, 4))), ValueError, r"^matrix must be affine: its last row must be \(0, \.\.\., 0, 1\), got \(1, 1, 1, 1\) \(a projective map would change the weights\)$"),
         (lambda s: s.transform(np.eye(2)), ValueError, r"matrix must be 3 x 3 or 4 x 4 for points of dimension 3, got 2 x 2"),
     ],
 )
@@ -226,8 +229,6 @@ def test_a_curve_takes_the_value_alone():
     np.testing.assert_allclose(c.reverse()(t), c(1 - t), atol=1e-14)
     for r in (c.insert_knot(0.5), c.refine([0.2, 0.4]), c.elevate_degree()):
         np.testing.assert_allclose(r(t), c(t), atol=1e-14)
-    with pytest.raises(TypeError, match="a BSplineCurve has no iso-curves"):
-        c.iso(u=0.5)
     with pytest.raises(TypeError, match=r"insert_knot\(\) of a BSplineCurve takes u=, got v="):
         c.insert_knot(v=0.5)
     with pytest.raises(TypeError, match=r"takes the value alone or u=, not both"):
@@ -247,3 +248,55 @@ def test_one_call_refines_several_directions():
     mirrored = np.column_stack([1 - x[:, 0], x[:, 1], 1 - x[:, 2]])
     np.testing.assert_allclose(s.reverse(u=True, w=True).evaluate(x), s.evaluate(mirrored), atol=1e-13)
     assert s.reverse(u=False) == s
+
+
+@pytest.mark.parametrize(
+    "call, exc, match",
+    [
+        # a curve is the subject of its own messages, and has no iso-curves
+        (lambda c: c.insert_knot(0.5, times=3), ValueError, r"^times: the curve's knot 0.5 would have multiplicity 4 \(1 \+ 3 inserted\), but interior knots may repeat at most 2 times for degree 2$"),
+        (lambda c: c.split(1.0), ValueError, r"^value must lie strictly inside the curve's domain \(0, 1\), got 1$"),
+        (lambda c: c.iso(u=0.5), ValueError, r"^iso needs a surface or a solid, got a curve in 2-D$"),
+        (lambda c: c.insert_knot(v=0.5), TypeError, r"^insert_knot\(\) of a BSplineCurve takes u=, got v=$"),
+        (lambda c: c.swap(0, 1), ValueError, r"^direction must be 0 \(u\) for a curve, got 1$"),
+    ],
+)
+def test_bad_input_on_a_curve(call, exc, match):
+    c = bsolid.BSplineCurve(np.random.default_rng(0).normal(size=(4, 2)), degree=2)
+    with pytest.raises(exc, match=match):
+        call(c)
+
+
+def test_affine_maps_the_homogeneous_net():
+    # a NURBS solid: the points are the map of the points to a few ulps, the
+    # weights the same bits; a refined solid's net is not rebuilt from its
+    # rounded points, so the identity map changes no value by one bit
+    s = bsolid.shapes.torus().refine(u=[0.3])
+    a = np.array([[0.8, -0.6, 0.1], [0.6, 0.8, -0.2], [0.05, 0.3, 1.7]])
+    b = np.array([1e3, -2.5, 0.125])
+    m = np.eye(4)
+    m[:3, :3], m[:3, 3] = a, b
+    t = s.transform(m)
+    assert t.weights.tobytes() == s.weights.tobytes()
+    want = s.control_points @ a.T + b
+    size = np.abs(s.control_points) @ np.abs(a).T + np.abs(b)
+    assert np.all(np.abs(t.control_points - want) <= 4 * np.finfo(float).eps * size)
+    x = np.random.default_rng(0).random((50, 3))
+    assert s.transform(np.eye(3)).evaluate(x).tobytes() == s.evaluate(x).tobytes()
+
+
+def test_elevation_by_forty_is_exact():
+    c = bsolid.BSplineCurve(np.random.default_rng(2).normal(size=(8, 2)), degree=3, knots=[0, 0, 0, 0, 0.2, 0.5, 0.5, 0.7, 1, 1, 1, 1])
+    e = c.elevate_degree(40)
+    assert e.degree == 43
+    x = np.linspace(0, 1, 201)
+    assert np.max(np.abs(e.evaluate(x) - c.evaluate(x))) <= 1e-14 * np.abs(c.control_points).max()
+
+
+def test_insertion_times_are_bounded_by_the_multiplicity_rule_alone():
+    p = bsolid._limits.MAX_DEGREE
+    c = bsolid.BSplineCurve(np.random.default_rng(3).normal(size=(p + 2, 2)), degree=p)
+    r = c.insert_knot(0.25, times=p)
+    assert len(r.knots) == len(c.knots) + p
+    with pytest.raises(ValueError, match=rf"^times: the curve's knot 0\.25 would have multiplicity {p + 1} \(0 \+ {p + 1} inserted\), but interior knots may repeat at most {p} times for degree {p}$"):
+        c.insert_knot(0.25, times=p + 1)

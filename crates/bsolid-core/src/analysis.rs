@@ -15,11 +15,10 @@ use crate::tensor::{Direction, TensorSpline};
 /// [`Error::OutOfMemory`] when the `2 n` values cannot be allocated.
 pub fn gauss_legendre(n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     if n > MAX_GAUSS_POINTS {
-        return Err(Error::Invalid {
+        return Err(Error::AboveMaximum {
             param: "points_per_span".into(),
-            message: format!(
-                "must be at most {MAX_GAUSS_POINTS} (a Gauss rule of n points is exact for degree 2n - 1), got {n}"
-            ),
+            max: MAX_GAUSS_POINTS as i64,
+            value: n.try_into().unwrap_or(i64::MAX),
         });
     }
     let mut x = try_filled(n, 0.0)?;
@@ -143,14 +142,13 @@ impl Rule {
 }
 
 impl TensorSpline {
-    fn require_solid(&self, what: &str) -> Result<()> {
+    fn require_solid(&self, what: &'static str) -> Result<()> {
         if self.ndir != 3 || self.dim != 3 {
-            return Err(Error::Invalid {
-                param: what.into(),
-                message: format!(
-                    "needs a solid in 3-D, got {} direction(s) in dimension {}",
-                    self.ndir, self.dim
-                ),
+            return Err(Error::NeedsKind {
+                op: what,
+                expected: "a solid in 3-D",
+                ndir: self.ndir,
+                dim: self.dim,
             });
         }
         Ok(())
@@ -200,10 +198,11 @@ impl TensorSpline {
     /// the Jacobians and points on its grid (`param` names the argument that
     /// sets `nq` in messages).
     fn rule(&self, nq: [usize; 3], param: &str) -> Result<Rule> {
-        if nq.contains(&0) {
-            return Err(Error::Invalid {
-                param: param.into(),
-                message: format!("must be at least 1 per direction, got {nq:?}"),
+        if let Some(d) = nq.iter().position(|&q| q == 0) {
+            return Err(Error::BelowMinimum {
+                param: format!("{param} ({})", crate::error::Dir::of(3, d)),
+                min: 1,
+                value: 0,
             });
         }
         // the size first (the Gauss rules themselves are 2 nq values each)
@@ -256,6 +255,75 @@ impl TensorSpline {
             params,
             points: rule.points,
             weights,
+        })
+    }
+
+    /// The default of [`Self::quadrature`]: per direction `2 p + 1` points
+    /// per span (exact for `det J` of a polynomial solid), plus
+    /// [`RATIONAL_EXTRA_POINTS`] for a rational one.
+    pub fn default_quadrature_points(&self) -> [usize; 3] {
+        self.base_order(if self.is_rational() {
+            RATIONAL_EXTRA_POINTS
+        } else {
+            0
+        })
+    }
+
+    /// The default tolerance of [`Self::invert`]: [`INVERT_RELATIVE_TOL`]
+    /// times the size of the control net (its largest coordinate, at least 1).
+    pub fn default_invert_tol(&self) -> f64 {
+        INVERT_RELATIVE_TOL * self.net_size()
+    }
+
+    /// The size of the control net the tolerances scale with: its largest
+    /// coordinate, at least 1.
+    fn net_size(&self) -> f64 {
+        self.control_points()
+            .iter()
+            .fold(1.0f64, |m, x| m.max(x.abs()))
+    }
+
+    /// The validity of a solid from [`Self::cell_jacobians`] with `samples`
+    /// interior points per direction and cell: its orientation (the sign of
+    /// the `det J` of larger magnitude), the cells folded (whose interior
+    /// samples do not all have that sign beyond [`DET_RELATIVE_TOL`] times the
+    /// net's size cubed) and the degenerate ones (whose `|det J|` vanishes to
+    /// that tolerance on the boundary: a collapsed face, axis or pole).
+    ///
+    /// # Errors
+    /// As [`Self::cell_jacobians`].
+    pub fn validity(&self, samples: usize) -> Result<Validity> {
+        let cells = self.cell_jacobians(samples)?;
+        let lo = cells
+            .iter()
+            .fold(f64::INFINITY, |m, c| m.min(c.min_interior));
+        let hi = cells
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, c| m.max(c.max_interior));
+        let orientation: i8 = if hi.abs() >= lo.abs() { 1 } else { -1 };
+        let size = self.net_size();
+        let eps = DET_RELATIVE_TOL * size * size * size;
+        let folded: Vec<usize> = (0..cells.len())
+            .filter(|&i| {
+                let c = &cells[i];
+                if orientation > 0 {
+                    !(c.min_interior > eps)
+                } else {
+                    !(c.max_interior < -eps)
+                }
+            })
+            .collect();
+        let degenerate = (0..cells.len())
+            .filter(|&i| cells[i].min_abs_boundary <= eps)
+            .collect();
+        Ok(Validity {
+            valid: folded.is_empty(),
+            orientation,
+            min_det: lo,
+            max_det: hi,
+            folded,
+            degenerate,
+            cells,
         })
     }
 
@@ -336,9 +404,10 @@ impl TensorSpline {
     pub fn cell_jacobians(&self, k: usize) -> Result<Vec<CellJacobian>> {
         self.require_solid("validity_report")?;
         if k == 0 {
-            return Err(Error::Invalid {
+            return Err(Error::BelowMinimum {
                 param: "samples".into(),
-                message: "must be at least 1, got 0".into(),
+                min: 1,
+                value: 0,
             });
         }
         let per = k.saturating_add(3);
@@ -449,16 +518,17 @@ impl TensorSpline {
     pub fn invert(&self, points: &[f64], tol: f64) -> Result<Vec<Inversion>> {
         self.require_solid("invert")?;
         if !points.len().is_multiple_of(3) {
-            return Err(Error::Invalid {
+            return Err(Error::ValuesPerPoint {
                 param: "points".into(),
-                message: format!("must have 3 values per point, got {} values", points.len()),
+                per: 3,
+                got: points.len(),
             });
         }
         crate::error::check_finite("points", points, &[points.len() / 3, 3])?;
         if !(tol > 0.0 && tol.is_finite()) {
-            return Err(Error::Invalid {
+            return Err(Error::NotPositive {
                 param: "tol".into(),
-                message: format!("must be positive, got {tol}"),
+                value: tol,
             });
         }
         let starts = Starts::new(self)?;
@@ -1042,6 +1112,37 @@ fn ls_step(
     dx.iter().all(|d| d.is_finite()).then_some(dx)
 }
 
+/// Gauss points per span that [`TensorSpline::default_quadrature_points`]
+/// adds for a rational solid.
+pub const RATIONAL_EXTRA_POINTS: usize = 6;
+
+/// The default tolerance of [`TensorSpline::invert`], relative to the size
+/// of the control net.
+pub const INVERT_RELATIVE_TOL: f64 = 1e-12;
+
+/// The tolerance on `det J` of [`TensorSpline::validity`], relative to the
+/// size of the control net cubed.
+pub const DET_RELATIVE_TOL: f64 = 1e-12;
+
+/// The validity of a solid ([`TensorSpline::validity`]).
+#[derive(Debug, Clone)]
+pub struct Validity {
+    /// No cell is folded.
+    pub valid: bool,
+    /// +1 for `det J > 0` (right-handed), -1 for negative.
+    pub orientation: i8,
+    /// The smallest interior `det J` over all cells.
+    pub min_det: f64,
+    /// The largest interior `det J` over all cells.
+    pub max_det: f64,
+    /// Indices in `cells` of the folded cells.
+    pub folded: Vec<usize>,
+    /// Indices in `cells` of the cells with a degenerate boundary.
+    pub degenerate: Vec<usize>,
+    /// Every cell's statistics.
+    pub cells: Vec<CellJacobian>,
+}
+
 /// `det J` statistics of one knot-span cell.
 #[derive(Debug, Clone)]
 pub struct CellJacobian {
@@ -1073,6 +1174,31 @@ pub struct Inversion {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The defaults and the validity classification live here, not in
+    /// Python: a torus (a collapsed centre circle, negative orientation) is
+    /// valid with degenerate cells; a box is valid without; the defaults
+    /// follow the degree, the weights and the net's size.
+    #[test]
+    fn validity_and_defaults_are_the_cores() {
+        let t = crate::shapes::torus(3.0, 1.0, 0.0, std::f64::consts::TAU).unwrap();
+        let v = t.validity(4).unwrap();
+        assert!(v.valid && v.folded.is_empty(), "{v:?}");
+        assert_eq!(v.orientation, -1);
+        assert_eq!(v.degenerate.len(), v.cells.len());
+        assert!(v.max_det < 0.0 && v.min_det <= v.max_det);
+        let b = crate::shapes::make_box([0.0; 3], [2.0, 5.0, 1.0]).unwrap();
+        let v = b.validity(2).unwrap();
+        assert!(v.valid && v.degenerate.is_empty() && v.orientation == 1);
+        assert_eq!(b.default_invert_tol(), 5.0 * INVERT_RELATIVE_TOL);
+        let [p, q, r] = [0, 1, 2].map(|d| t.dirs[d].degree);
+        assert_eq!(
+            t.default_quadrature_points(),
+            [p, q, r].map(|p| 2 * p + 1 + RATIONAL_EXTRA_POINTS)
+        );
+        assert_eq!(b.default_quadrature_points(), [3, 3, 3]);
+        assert_eq!(b.edges().unwrap().len(), 12);
+    }
 
     #[test]
     fn gauss_rules_integrate_polynomials_exactly() {

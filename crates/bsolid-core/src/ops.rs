@@ -8,15 +8,13 @@
 //! read back as the new periodic net, so closed stays closed.
 
 use crate::basis::BasisScratch;
-use crate::error::{Error, Result};
+use crate::error::{Dir, Error, Result};
 use crate::knots::{validate, validate_periodic};
 use crate::refine::FatCurve;
 use std::sync::OnceLock;
 
 use crate::simd::{self, Kernel};
-use crate::tensor::{
-    dir_prefix, extend_combination, fma, Direction, TensorSpline, UserNet, DIRECTION_NAMES,
-};
+use crate::tensor::{extend_combination, fma, Direction, TensorSpline, UserNet, DIRECTION_NAMES};
 
 /// An operation on an unrolled closed direction: the curve, its unrolled
 /// knots, the number of periods and the points per period.
@@ -67,6 +65,146 @@ fn periodic_from_domain(d: &[f64], p: usize) -> Vec<f64> {
     k
 }
 
+/// The periods a closed direction of `n` points per period and degree `p`
+/// is unrolled to, an odd number: enough that the middle window (one period
+/// and a few spans, counted in old knots, not in new ones, of which an
+/// elevation by t has t + 1 times as many: unrolling t times more periods
+/// made a closed elevation by 32 take seconds) never sees the ends.
+fn unrolled_periods(n: usize, p: usize) -> usize {
+    let reach = n + 1 + 2 * (p + 4);
+    2 * (reach.div_ceil(n) + 1) + 1
+}
+
+/// The most values of the plain identity an operator is computed on at
+/// once (`plain_operators`, the fallback of `open_operators`): 2^24, 128
+/// MiB; a direction of up to 4096 control points takes one block.
+const OPERATOR_BLOCK: usize = 1 << 24;
+
+/// A linear operation along one direction: the new direction's degree and
+/// knots, and per new control point its non-zero coefficients `(old index,
+/// value)` in the old ones.
+struct Operator {
+    p: usize,
+    knots: Vec<f64>,
+    rows: Vec<Vec<(usize, f64)>>,
+}
+
+/// Appends to `rows` the non-zeros of the dense `r` (one row of `cols`
+/// values per entry of `rows`), their column indices shifted by `c0`.
+fn add_nonzeros(rows: &mut [Vec<(usize, f64)>], r: &[f64], cols: usize, c0: usize) {
+    for (row, vals) in rows.iter_mut().zip(r.chunks_exact(cols)) {
+        row.extend(
+            vals.iter()
+                .enumerate()
+                .filter(|&(_, &v)| v != 0.0)
+                .map(|(j, &v)| (c0 + j, v)),
+        );
+    }
+}
+
+/// The operators of `op` on the plain identity of `dir`'s net (see
+/// `open_operators`), in blocks of columns of at most [`OPERATOR_BLOCK`]
+/// values.
+fn plain_operators(
+    dir: &Direction,
+    op: &impl Fn(&FatCurve) -> Vec<FatCurve>,
+) -> Result<Vec<Operator>> {
+    let m = dir.n_net();
+    let block = if m * m <= OPERATOR_BLOCK {
+        m
+    } else {
+        (OPERATOR_BLOCK / m).max(1)
+    };
+    let mut out: Vec<Operator> = Vec::new();
+    for c0 in (0..m).step_by(block) {
+        let w = block.min(m - c0);
+        let mut eye = crate::limits::try_filled(m * w, 0.0)?;
+        for j in c0..c0 + w {
+            eye[j * w + j - c0] = 1.0;
+        }
+        let parts = op(&FatCurve {
+            p: dir.degree,
+            knots: dir.knots.clone(),
+            pts: eye,
+            l: w,
+        });
+        if out.is_empty() {
+            out = parts
+                .iter()
+                .map(|c| Operator {
+                    p: c.p,
+                    knots: c.knots.clone(),
+                    rows: vec![Vec::new(); c.n()],
+                })
+                .collect();
+        }
+        for (o, c) in out.iter_mut().zip(&parts) {
+            add_nonzeros(&mut o.rows, &c.pts, w, c0);
+        }
+        if c0 + w < m {
+            crate::limits::check_interrupt()?;
+        }
+    }
+    Ok(out)
+}
+
+/// The operators of `op` on the identity of `dir`'s net compressed to `k`
+/// columns and an index column (see `open_operators`), or `None` when a
+/// row's coefficients do not give back its mean index (a row wider than
+/// assumed).
+fn colored_operators(
+    dir: &Direction,
+    k: usize,
+    op: &impl Fn(&FatCurve) -> Vec<FatCurve>,
+) -> Result<Option<Vec<Operator>>> {
+    let m = dir.n_net();
+    let l = k + 1;
+    let mut eye = crate::limits::try_filled(m * l, 0.0)?;
+    for j in 0..m {
+        eye[j * l + j % k] = 1.0;
+        eye[j * l + k] = j as f64;
+    }
+    let parts = op(&FatCurve {
+        p: dir.degree,
+        knots: dir.knots.clone(),
+        pts: eye,
+        l,
+    });
+    let mut out = Vec::with_capacity(parts.len());
+    for c in &parts {
+        let mut rows = Vec::with_capacity(c.n());
+        for vals in c.pts.chunks_exact(l) {
+            let mean = vals[k];
+            let mut row: Vec<(usize, f64)> = Vec::new();
+            let mut back = 0.0;
+            for (color, &v) in vals[..k].iter().enumerate() {
+                if v == 0.0 {
+                    continue;
+                }
+                // the point of this column nearest the row's mean index
+                let shift = ((mean - color as f64) / k as f64).round();
+                let j = color as f64 + k as f64 * shift;
+                if !(0.0 <= j && j < m as f64) {
+                    return Ok(None);
+                }
+                back += v * j;
+                row.push((j as usize, v));
+            }
+            if !((back - mean).abs() <= 1e-9 * (m as f64)) {
+                return Ok(None);
+            }
+            row.sort_by_key(|&(j, _)| j);
+            rows.push(row);
+        }
+        out.push(Operator {
+            p: c.p,
+            knots: c.knots.clone(),
+            rows,
+        });
+    }
+    Ok(Some(out))
+}
+
 /// The largest float below the finite `x`.
 fn below(x: f64) -> f64 {
     if x > 0.0 {
@@ -99,11 +237,11 @@ impl TensorSpline {
         net: Vec<f64>,
     ) -> Result<TensorSpline> {
         for (d, dir) in dirs.iter().enumerate().take(ndir) {
-            let pre = dir_prefix(ndir, d);
+            let pre = Dir::of(ndir, d);
             if dir.closed {
-                validate_periodic(&pre, &dir.knots, dir.n, dir.degree)?;
+                validate_periodic(pre, &dir.knots, dir.n, dir.degree)?;
             } else {
-                validate(&pre, &dir.knots, dir.n, dir.degree)?;
+                validate(pre, &dir.knots, dir.n, dir.degree)?;
             }
         }
         // combinations of finite points overflow only in extreme cases; the net
@@ -182,38 +320,6 @@ impl TensorSpline {
         }
     }
 
-    /// The net as fat curves along `axis`: one per combination of the other
-    /// indices before it (`outer`), each point a row of everything after it.
-    fn fat_curves(&self, axis: usize) -> Vec<FatCurve> {
-        let shape = net_shape(self);
-        let outer: usize = shape[..axis].iter().product();
-        let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
-        let block = shape[axis] * inner;
-        let dir = &self.dirs[axis];
-        (0..outer)
-            .map(|o| FatCurve {
-                p: dir.degree,
-                knots: dir.knots.clone(),
-                pts: self.net[o * block..(o + 1) * block].to_vec(),
-                l: inner,
-            })
-            .collect()
-    }
-
-    /// Reassembles fat curves along `axis` into a spline whose direction
-    /// `axis` is `dir`; `net_n` is the new net extent along the axis.
-    fn with_axis(&self, axis: usize, curves: &[FatCurve], dir: Direction) -> Result<TensorSpline> {
-        let mut shape = net_shape(self);
-        shape[axis] = dir.n_net();
-        let mut net = Vec::with_capacity(shape.iter().product::<usize>() * self.stride);
-        for c in curves {
-            net.extend_from_slice(&c.pts[..shape[axis] * c.l]);
-        }
-        let mut dirs = self.dirs.clone();
-        dirs[axis] = dir;
-        self.rebuilt(dirs, shape, net)
-    }
-
     /// Applies `op` along `axis`. For a closed direction the op runs on an
     /// unrolled copy of `periods` periods (`images` gives it the period
     /// index), and the middle period is read back with the new domain knots
@@ -229,6 +335,10 @@ impl TensorSpline {
         // slab of the net: run it once on the identity (each "point" a unit row),
         // which gives its matrix, then apply that matrix along the axis.
         let dir = &self.dirs[axis];
+        if !dir.closed {
+            let r = self.open_operator(axis, open_op)?;
+            return self.apply_open(axis, &r);
+        }
         // the operator's matrix: about the net's extent along the axis squared
         // (a closed direction is unrolled over a few periods)
         crate::limits::check(
@@ -241,34 +351,12 @@ impl TensorSpline {
             ],
             8,
         )?;
-        if !dir.closed {
-            let m = dir.n_net();
-            let mut eye = crate::limits::try_filled(m * m, 0.0)?;
-            for i in 0..m {
-                eye[i * m + i] = 1.0;
-            }
-            let r = open_op(&FatCurve {
-                p: dir.degree,
-                knots: dir.knots.clone(),
-                pts: eye,
-                l: m,
-            });
-            let rows = r.n();
-            let d = Direction::new(r.p, r.knots.clone(), rows, false);
-            return self.apply_along(axis, &r.pts, rows, m, d);
-        }
         let (p, n) = (dir.degree, dir.n);
         let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
         let new_dom = new_domain.unwrap_or_else(|| dom.clone());
-        // enough periods that the middle window never sees the ends: the
-        // window is one period and a few spans of the old knots (counted in
-        // old knots, not in new ones, of which an elevation by t has t + 1
-        // times as many: unrolling t times more periods made a closed
-        // elevation by 32 take seconds)
-        let reach = dom.len() + 2 * (p + 4);
-        let half = reach.div_ceil(n) + 1;
-        let periods = 2 * half + 1;
-        let mid = half;
+        // enough periods that the middle window never sees the ends
+        let periods = unrolled_periods(n, p);
+        let mid = periods / 2;
         // unrolled knots from the domain's: the middle period's are the
         // domain's as given, the others shifted copies. A copy keeps the
         // domain's multiplicities: a short span that rounds away in it (the
@@ -324,26 +412,97 @@ impl TensorSpline {
             .knots
             .iter()
             .position(|&k| k == seam)
-            .ok_or_else(|| Error::Invalid {
-                param: DIRECTION_NAMES[axis].into(),
-                message: "closed refinement lost its seam (internal error)".into(),
+            .ok_or(Error::Internal {
+                op: "refinement of a closed direction",
+                what: "the seam knot is missing from the refined knots",
             })?;
         let top = new_dom
             .iter()
             .rev()
             .take_while(|&&k| k == new_dom[n_new])
             .count();
-        let o = (first + top - 1)
-            .checked_sub(np)
-            .ok_or_else(|| Error::Invalid {
-                param: DIRECTION_NAMES[axis].into(),
-                message: "closed refinement window out of range (internal error)".into(),
-            })?;
+        let o = (first + top - 1).checked_sub(np).ok_or(Error::Internal {
+            op: "refinement of a closed direction",
+            what: "the middle period's window starts before the unrolled net",
+        })?;
         let knots = periodic_from_domain(&new_dom, np);
         let rows = n_new + np;
-        let window = &r.pts[o * n..(o + rows) * n];
+        let mut nz = vec![Vec::new(); rows];
+        add_nonzeros(&mut nz, &r.pts[o * n..(o + rows) * n], n, 0);
         let d = Direction::new(np, knots, n_new, true);
-        self.apply_along(axis, window, rows, n, d)
+        self.apply_along(axis, &nz, d)
+    }
+
+    /// The sparse matrices of the 1-D operation `op` (one per curve it
+    /// returns) along `axis`, with the net there seen as an open spline (for
+    /// a closed direction, its wrapped net and knots): `op` run on the
+    /// identity, each control point a unit row, so the result's point `i`
+    /// holds the coefficients of new control point `i` in the old ones.
+    ///
+    /// Every such operation is local: a new point depends on at most
+    /// `3 p + 4` consecutive old ones (`p` the old degree: clamping and knot
+    /// insertion `p + 1`, elevation of the clamped curve `2 p + 3`, reversal
+    /// 1), and its coefficients sum to 1. So a long direction runs on a
+    /// compressed identity (`colored_operators`): old points `K` apart share
+    /// a column, and one more column holds each point's index, whose image
+    /// (the row's mean index) tells which of the points sharing a column a
+    /// coefficient belongs to. The cost is the new points times `K`, not
+    /// times the old ones; a row whose coefficients do not give back its
+    /// mean index is never accepted (the plain identity is used instead).
+    fn open_operators(
+        &self,
+        axis: usize,
+        op: impl Fn(&FatCurve) -> Vec<FatCurve>,
+    ) -> Result<Vec<Operator>> {
+        let dir = &self.dirs[axis];
+        let k = 2 * (3 * dir.degree + 4) + 3;
+        if dir.n_net() > 2 * k {
+            if let Some(ops) = colored_operators(dir, k, &op)? {
+                return Ok(ops);
+            }
+        }
+        plain_operators(dir, &op)
+    }
+
+    /// [`Self::open_operators`] for an operation that returns one curve.
+    fn open_operator(&self, axis: usize, op: impl Fn(&FatCurve) -> FatCurve) -> Result<Operator> {
+        let mut ops = self.open_operators(axis, |c| vec![op(c)])?;
+        ops.pop().ok_or(Error::Internal {
+            op: "refinement",
+            what: "the operation returned no curve",
+        })
+    }
+
+    /// The operator `r` from [`Self::open_operator`] applied along `axis`:
+    /// direction `axis` becomes open with the knots of `r`.
+    fn apply_open(&self, axis: usize, r: &Operator) -> Result<TensorSpline> {
+        let d = Direction::new(r.p, r.knots.clone(), r.rows.len(), false);
+        self.apply_along(axis, &r.rows, d)
+    }
+
+    /// Checks, before the work, that a net with `rows` control points along
+    /// `axis` (and the operator making it, one row per point and one column
+    /// per point of the net's extent there, a closed direction's over the
+    /// periods it is unrolled to) fits the size limit; `param` is the
+    /// argument that asked for it.
+    fn check_new_net(&self, axis: usize, rows: usize, param: &str) -> Result<()> {
+        let shape = net_shape(self);
+        let outer: usize = shape[..axis].iter().product();
+        let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
+        let dir = &self.dirs[axis];
+        let periods = if dir.closed {
+            unrolled_periods(dir.n, dir.degree)
+        } else {
+            1
+        };
+        crate::limits::check(param, "the new control net", &[outer, rows, inner], 8)?;
+        crate::limits::check(
+            param,
+            "the refinement operator (new control points by old ones)",
+            &[periods, rows, shape[axis]],
+            8,
+        )?;
+        Ok(())
     }
 
     /// The net with the matrix `r` (`rows x cols`, row-major) applied along
@@ -351,25 +510,13 @@ impl TensorSpline {
     fn apply_along(
         &self,
         axis: usize,
-        r: &[f64],
-        rows: usize,
-        cols: usize,
+        nz: &[Vec<(usize, f64)>],
         dir: Direction,
     ) -> Result<TensorSpline> {
         let shape = net_shape(self);
         let outer: usize = shape[..axis].iter().product();
         let inner: usize = shape[axis + 1..].iter().product::<usize>() * self.stride;
-        // non-zeros per row: the operator is banded
-        let nz: Vec<Vec<(usize, f64)>> = (0..rows)
-            .map(|i| {
-                (0..cols)
-                    .filter_map(|j| {
-                        let v = r[i * cols + j];
-                        (v != 0.0).then_some((j, v))
-                    })
-                    .collect()
-            })
-            .collect();
+        let rows = nz.len();
         // every row of the result is written once, in order: no zero-filling
         crate::limits::check(
             &format!("{}-direction", DIRECTION_NAMES[axis]),
@@ -381,7 +528,7 @@ impl TensorSpline {
         simd::dispatch(Apply {
             src_net: &self.net,
             net: &mut net,
-            nz: &nz,
+            nz,
             outer,
             src_block: shape[axis] * inner,
             inner,
@@ -396,13 +543,9 @@ impl TensorSpline {
 
     fn check_direction(&self, direction: i64) -> Result<usize> {
         if !(0..self.ndir as i64).contains(&direction) {
-            let names: Vec<&str> = DIRECTION_NAMES[..self.ndir].to_vec();
-            return Err(Error::Invalid {
-                param: "direction".into(),
-                message: format!(
-                    "must be one of {names:?} (0 to {}), got {direction}",
-                    self.ndir - 1
-                ),
+            return Err(Error::NoSuchDirection {
+                value: direction,
+                ndir: self.ndir,
             });
         }
         Ok(direction as usize)
@@ -415,10 +558,20 @@ impl TensorSpline {
     /// A bad direction, a value not finite or outside the domain, or a
     /// resulting multiplicity above the degree.
     pub fn refine(&self, direction: i64, values: &[f64]) -> Result<TensorSpline> {
+        self.refine_as(direction, values, "values")
+    }
+
+    /// [`Self::refine`] with `param` named in a multiplicity error (`values`,
+    /// or `times` for [`Self::insert_knot`]).
+    fn refine_as(
+        &self,
+        direction: i64,
+        values: &[f64],
+        param: &'static str,
+    ) -> Result<TensorSpline> {
         let axis = self.check_direction(direction)?;
         let dir = &self.dirs[axis];
         let (lo, hi) = dir.domain();
-        let pre = dir_prefix(self.ndir, axis);
         let mut xs = values.to_vec();
         for (k, &x) in xs.iter().enumerate() {
             self.check_param(axis, x, "values", &format!("values[{k}]"))?;
@@ -428,30 +581,12 @@ impl TensorSpline {
             return Ok(self.clone());
         }
         let p = dir.degree;
-        let limit = p.max(1);
         // multiplicity after insertion (a closed direction's seam counts once)
         let mut i = 0;
         while i < xs.len() {
             let x = xs[i];
             let added = xs[i..].iter().take_while(|&&y| y == x).count();
-            let existing = if dir.closed && (x == lo || x == hi) {
-                let dom = &dir.knots[p..=dir.n + p];
-                dom.iter().filter(|&&k| k == lo).count() + dom.iter().filter(|&&k| k == hi).count()
-                    - 1
-            } else {
-                dir.knots.iter().filter(|&&k| k == x).count()
-            };
-            let end = !dir.closed && (x == lo || x == hi);
-            let max = if end { p + 1 } else { limit };
-            if existing + added > max {
-                return Err(Error::Invalid {
-                    param: "times".into(),
-                    message: format!(
-                        "too large: {pre}knot {x} has multiplicity {existing}; inserting it {added} more time(s) exceeds the {} of {max} for degree {p}",
-                        if end { "end limit" } else { "limit" }
-                    ),
-                });
-            }
+            self.check_multiplicity(axis, x, added as u64, param)?;
             i += added;
         }
         if !dir.closed {
@@ -494,66 +629,114 @@ impl TensorSpline {
         self.along_axis(axis, &|c| c.clone(), &closed_op, Some(new_dom))
     }
 
+    /// Checks that inserting `x` `added` times in direction `axis` keeps its
+    /// multiplicity within the degree's limit (a closed direction's seam
+    /// counts once); `param` is the argument the error names.
+    fn check_multiplicity(
+        &self,
+        axis: usize,
+        x: f64,
+        added: u64,
+        param: &'static str,
+    ) -> Result<()> {
+        let dir = &self.dirs[axis];
+        let (lo, hi) = dir.domain();
+        let p = dir.degree;
+        let existing = if dir.closed && (x == lo || x == hi) {
+            let dom = &dir.knots[p..=dir.n + p];
+            dom.iter().filter(|&&k| k == lo).count() + dom.iter().filter(|&&k| k == hi).count() - 1
+        } else {
+            dir.knots.iter().filter(|&&k| k == x).count()
+        };
+        let end = !dir.closed && (x == lo || x == hi);
+        let max = if end { p + 1 } else { p.max(1) };
+        if existing as u64 + added > max as u64 {
+            return Err(Error::MultiplicityExceeded {
+                param,
+                dir: Dir::of(self.ndir, axis),
+                value: x,
+                existing,
+                added,
+                place: if end { "end" } else { "interior" },
+                max,
+                degree: p,
+            });
+        }
+        Ok(())
+    }
+
     /// Inserts `value` `times` times in direction `direction`.
     ///
     /// # Errors
     /// As [`refine`](Self::refine), and a negative `times`.
     pub fn insert_knot(&self, direction: i64, value: f64, times: i64) -> Result<TensorSpline> {
         if times < 0 {
-            return Err(Error::Invalid {
+            return Err(Error::BelowMinimum {
                 param: "times".into(),
-                message: format!("must be a non-negative integer, got {times}"),
+                min: 0,
+                value: times,
             });
         }
-        if times as u64 > 64 {
-            let axis = self.check_direction(direction)?;
-            return Err(Error::Invalid {
-                param: "times".into(),
-                message: format!(
-                    "too large: {times} exceeds the degree {}",
-                    self.dirs[axis].degree
-                ),
-            });
-        }
-        self.refine(direction, &vec![value; times as usize])
+        let axis = self.check_direction(direction)?;
+        self.check_param(axis, value, "value", "value")?;
+        // the multiplicity rule before the copies are made: no knot may repeat
+        // more than degree + 1 times, so a larger `times` never allocates
+        self.check_multiplicity(axis, value, times as u64, "times")?;
+        self.refine_as(direction, &vec![value; times as usize], "times")
     }
 
     /// Raises the degree of direction `direction` by `times` (blossoms by
     /// knot insertion, `refine.rs`); the geometry is unchanged to
     /// rounding. An unclamped open direction comes back
-    /// clamped at its domain ends; a closed one stays closed.
+    /// clamped at its domain ends; a closed one stays closed. Each raise by
+    /// one costs `O(p^2)` per new control point.
     ///
     /// # Errors
-    /// A bad direction or a negative `times`.
+    /// A bad direction, a negative `times`, a degree above
+    /// [`crate::limits::MAX_DEGREE`], a piecewise-constant direction of
+    /// several pieces, or a result above the size limit (checked before the
+    /// work).
     pub fn elevate_degree(&self, direction: i64, times: i64) -> Result<TensorSpline> {
         let axis = self.check_direction(direction)?;
-        if !(0..=32).contains(&times) {
-            return Err(Error::Invalid {
+        if times < 0 {
+            return Err(Error::BelowMinimum {
                 param: "times".into(),
-                message: format!("must be an integer in [0, 32], got {times}"),
+                min: 0,
+                value: times,
             });
         }
-        let t = times as usize;
-        if t == 0 {
+        if times == 0 {
             return Ok(self.clone());
         }
         let dir = &self.dirs[axis];
-        crate::limits::check_degree(&dir_prefix(self.ndir, axis), (dir.degree + t) as i64)?;
+        crate::limits::check_degree(
+            Dir::of(self.ndir, axis),
+            times.saturating_add(dir.degree as i64),
+        )?;
+        let t = times as usize;
         if dir.degree == 0 && (dir.n > 1 || dir.closed) {
-            return Err(Error::Invalid {
-                param: "direction".into(),
-                message: format!(
-                    "{}has degree 0 with {} pieces: a piecewise-constant spline is discontinuous, and elevating it would need knots of multiplicity degree + 1",
-                    dir_prefix(self.ndir, axis),
-                    dir.n
-                ),
+            return Err(Error::ElevateDiscontinuous {
+                dir: Dir::of(self.ndir, axis),
+                pieces: dir.n,
             });
         }
+        // the result's size, known before the work: each distinct knot of the
+        // domain gains t copies (an open direction clamped first)
+        let (lo, hi) = dir.domain();
+        let (p, n) = (dir.degree, dir.n);
+        let inside: Vec<f64> = dir.knots[p..=dir.n_net()].to_vec();
+        let distinct = 1 + inside.windows(2).filter(|w| w[0] != w[1]).count();
+        let rows = if dir.closed {
+            n + t * (distinct - 1) + p + t
+        } else {
+            let interior = inside.iter().filter(|&&k| lo < k && k < hi).count();
+            interior + p + 1 + t * (distinct - 1)
+        };
+        self.check_new_net(axis, rows, "times")?;
         if !dir.closed {
             let op = move |c: &FatCurve| c.clamp().elevate(t);
             return self.along_axis(axis, &op, &|c, _, _, _| c.clone(), None);
         }
-        let (p, n) = (dir.degree, dir.n);
         let dom: Vec<f64> = dir.knots[p..=n + p].to_vec();
         // each distinct knot of the period gains t copies; the seam's go on top
         let mut new_dom = Vec::new();
@@ -597,46 +780,30 @@ impl TensorSpline {
         let axis = self.check_direction(direction)?;
         let (lo, hi) = self.dirs[axis].domain();
         if !(lo < value && value < hi) {
-            return Err(Error::Invalid {
-                param: "value".into(),
-                message: format!(
-                    "must lie strictly inside the {}domain ({lo}, {hi}), got {value}",
-                    dir_prefix(self.ndir, axis)
-                ),
+            return Err(Error::NotInsideDomain {
+                param: "value",
+                dir: Dir::of(self.ndir, axis),
+                value,
+                lo,
+                hi,
             });
         }
-        let base = if self.dirs[axis].closed {
-            self.clamped_axis(axis)?
-        } else {
-            self.clone()
-        };
-        let curves: Vec<FatCurve> = base.fat_curves(axis).iter().map(FatCurve::clamp).collect();
-        let parts: Vec<(FatCurve, FatCurve)> = curves.iter().map(|c| c.split(value)).collect();
-        let left: Vec<FatCurve> = parts.iter().map(|p| p.0.clone()).collect();
-        let right: Vec<FatCurve> = parts.iter().map(|p| p.1.clone()).collect();
-        let p = base.dirs[axis].degree;
-        let a = base.with_axis(
-            axis,
-            &left,
-            Direction::new(p, left[0].knots.clone(), left[0].n(), false),
-        )?;
-        let b = base.with_axis(
-            axis,
-            &right,
-            Direction::new(p, right[0].knots.clone(), right[0].n(), false),
-        )?;
-        Ok((a, b))
+        // a closed direction's wrapped net, clamped, is one open period
+        let ops = self.open_operators(axis, |c| {
+            let (left, right) = c.clamp().split(value);
+            vec![left, right]
+        })?;
+        Ok((
+            self.apply_open(axis, &ops[0])?,
+            self.apply_open(axis, &ops[1])?,
+        ))
     }
 
+    /// Direction `axis` clamped at its domain ends (a closed one becomes an
+    /// open one over one period).
     fn clamped_axis(&self, axis: usize) -> Result<TensorSpline> {
-        let curves: Vec<FatCurve> = self.fat_curves(axis).iter().map(FatCurve::clamp).collect();
-        let d = Direction::new(
-            self.dirs[axis].degree,
-            curves[0].knots.clone(),
-            curves[0].n(),
-            false,
-        );
-        self.with_axis(axis, &curves, d)
+        let r = self.open_operator(axis, FatCurve::clamp)?;
+        self.apply_open(axis, &r)
     }
 
     /// The part over a sub-domain: `bounds[d] = Some((lo, hi))` restricts
@@ -646,13 +813,11 @@ impl TensorSpline {
     /// Bounds outside the domain or with `lo >= hi`.
     pub fn restrict(&self, bounds: &[Option<(f64, f64)>]) -> Result<TensorSpline> {
         if bounds.len() != self.ndir {
-            return Err(Error::Invalid {
+            return Err(Error::PerDirection {
                 param: "domain".into(),
-                message: format!(
-                    "needs one (lo, hi) or None per direction ({}), got {}",
-                    self.ndir,
-                    bounds.len()
-                ),
+                item: "(lo, hi) or None",
+                ndir: self.ndir,
+                got: bounds.len(),
             });
         }
         let mut s = self.clone();
@@ -660,12 +825,12 @@ impl TensorSpline {
             let Some((lo, hi)) = *b else { continue };
             let (dlo, dhi) = s.dirs[axis].domain();
             if !(dlo <= lo && lo < hi && hi <= dhi) {
-                return Err(Error::Invalid {
-                    param: "domain".into(),
-                    message: format!(
-                        "{}bounds must satisfy {dlo} <= lo < hi <= {dhi}, got ({lo}, {hi})",
-                        dir_prefix(self.ndir, axis)
-                    ),
+                return Err(Error::BadBounds {
+                    dir: Dir::of(self.ndir, axis),
+                    lo,
+                    hi,
+                    dlo,
+                    dhi,
                 });
             }
             if lo == dlo && hi == dhi {
@@ -690,36 +855,9 @@ impl TensorSpline {
     pub fn reverse(&self, direction: i64) -> Result<TensorSpline> {
         let axis = self.check_direction(direction)?;
         let dir = &self.dirs[axis];
-        let (lo, hi) = dir.domain();
-        // the domain ends swap exactly; other knots are mirrored
-        let knots: Vec<f64> = dir
-            .knots
-            .iter()
-            .rev()
-            .map(|&k| {
-                if k == lo {
-                    hi
-                } else if k == hi {
-                    lo
-                } else {
-                    (lo + hi) - k
-                }
-            })
-            .collect();
-        let out: Vec<FatCurve> = self
-            .fat_curves(axis)
-            .into_iter()
-            .map(|c| {
-                let n = c.n();
-                let mut pts = Vec::with_capacity(c.pts.len());
-                for i in (0..n).rev() {
-                    pts.extend_from_slice(&c.pts[i * c.l..(i + 1) * c.l]);
-                }
-                FatCurve { pts, ..c }
-            })
-            .collect();
-        let d = Direction::new(dir.degree, knots, dir.n, dir.closed);
-        self.with_axis(axis, &out, d)
+        let r = self.open_operator(axis, FatCurve::reversed)?;
+        let d = Direction::new(dir.degree, r.knots.clone(), dir.n, dir.closed);
+        self.apply_along(axis, &r.rows, d)
     }
 
     /// Exchanges two parametric directions.
@@ -753,42 +891,40 @@ impl TensorSpline {
         self.rebuilt(dirs, new_shape, net)
     }
 
-    /// Applies `x -> A x + b` to the control points (`a` row-major `dim x dim`);
-    /// weights are unchanged, so this is exact for rational splines too.
+    /// Applies `x -> A x + b` to the control points (`a` row-major `dim x dim`)
+    /// through the homogeneous net, `(w P, w) -> (A (w P) + w b, w)`: the
+    /// weights are unchanged bit for bit, so this is exact for rational
+    /// splines too.
     ///
     /// # Errors
     /// Wrong sizes or non-finite entries.
     pub fn affine(&self, a: &[f64], b: &[f64]) -> Result<TensorSpline> {
         let dim = self.dim;
         if a.len() != dim * dim || b.len() != dim {
-            return Err(Error::Invalid {
-                param: "matrix".into(),
-                message: format!(
-                    "must be {dim} x {dim} (or {} x {} affine) for points of dimension {dim}",
-                    dim + 1,
-                    dim + 1
-                ),
+            return Err(Error::MatrixSize {
+                dim,
+                got: format!("{} values and a translation of {}", a.len(), b.len()),
             });
         }
         crate::error::check_finite("matrix", a, &[dim, dim])?;
         crate::error::check_finite("vector", b, &[dim])?;
-        let cp: Vec<f64> = self
-            .control_points()
-            .chunks_exact(dim)
-            .flat_map(|p| {
-                (0..dim).map(move |i| (0..dim).map(|j| a[i * dim + j] * p[j]).sum::<f64>() + b[i])
-            })
-            .collect();
-        let mut s = TensorSpline {
-            user: OnceLock::from(UserNet {
-                points: cp,
-                weights: self.weights().map(<[f64]>::to_vec),
-            }),
-            derived: false,
-            ..self.clone()
-        };
-        s.build_net()?;
-        Ok(s)
+        // on the homogeneous net: (h P, h) -> (A (h P) + h b, h), the weights
+        // untouched and no point rebuilt from the rounded user points
+        let c = self.stride;
+        let rational = self.is_rational();
+        let mut net = crate::limits::try_with_capacity(self.net.len())?;
+        for q in self.net.chunks_exact(c) {
+            let h = if rational { q[dim] } else { 1.0 };
+            for i in 0..dim {
+                let row = &a[i * dim..(i + 1) * dim];
+                let x: f64 = row.iter().zip(&q[..dim]).map(|(m, y)| m * y).sum();
+                net.push(x + b[i] * h);
+            }
+            if rational {
+                net.push(h);
+            }
+        }
+        self.rebuilt(self.dirs.clone(), net_shape(self), net)
     }
 
     /// The spline with one direction fixed at `value`: an exact spline of one
@@ -797,13 +933,15 @@ impl TensorSpline {
     /// # Errors
     /// A bad direction, a curve (no lower kind), or a value outside the domain.
     pub fn iso(&self, direction: i64, value: f64) -> Result<TensorSpline> {
-        let axis = self.check_direction(direction)?;
         if self.ndir == 1 {
-            return Err(Error::Invalid {
-                param: "direction".into(),
-                message: "a curve has no iso-curves; evaluate it instead".into(),
+            return Err(Error::NeedsKind {
+                op: "iso",
+                expected: "a surface or a solid",
+                ndir: self.ndir,
+                dim: self.dim,
             });
         }
+        let axis = self.check_direction(direction)?;
         let dir = &self.dirs[axis];
         self.check_param(axis, value, "value", "value")?;
         let p = dir.degree;
@@ -860,6 +998,38 @@ impl TensorSpline {
         }
         Ok(out)
     }
+
+    /// The twelve boundary curves of a solid: four along u (at (v, w) =
+    /// (v0, w0), (v1, w0), (v0, w1), (v1, w1)), then four along v (at (u, w)
+    /// in the same pattern), then four along w (at (u, v)); each is `iso` of
+    /// the face `iso` of the solid.
+    ///
+    /// # Errors
+    /// Not a solid.
+    pub fn edges(&self) -> Result<Vec<TensorSpline>> {
+        if self.ndir != 3 {
+            return Err(Error::NeedsKind {
+                op: "edges",
+                expected: "a solid",
+                ndir: self.ndir,
+                dim: self.dim,
+            });
+        }
+        let mut out = Vec::with_capacity(12);
+        for d in 0..3 {
+            let others: Vec<usize> = (0..3).filter(|&e| e != d).collect();
+            let (a, b) = (others[0], others[1]);
+            let ((alo, ahi), (blo, bhi)) = (self.dirs[a].domain(), self.dirs[b].domain());
+            for bv in [blo, bhi] {
+                // fix b first, then a (a < b keeps its index)
+                let face = self.iso(b as i64, bv)?;
+                for av in [alo, ahi] {
+                    out.push(face.iso(a as i64, av)?);
+                }
+            }
+        }
+        Ok(out)
+    }
 }
 
 /// The rotation matrix (row-major) by `angle` radians: in the plane for
@@ -883,9 +1053,9 @@ pub fn rotation_matrix(dim: usize, angle: f64, axis: Option<&[f64]>) -> Result<V
             crate::error::check_finite("axis", a, &[3])?;
             let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
             if !(norm > 0.0) || !norm.is_finite() {
-                return Err(Error::Invalid {
+                return Err(Error::ZeroVector {
                     param: "axis".into(),
-                    message: format!("must be a non-zero vector, got {a:?}"),
+                    value: a.to_vec(),
                 });
             }
             let (x, y, z) = (a[0] / norm, a[1] / norm, a[2] / norm);
@@ -902,59 +1072,11 @@ pub fn rotation_matrix(dim: usize, angle: f64, axis: Option<&[f64]>) -> Result<V
                 c + z * z * t,
             ])
         }
-        (3, _) => Err(Error::Invalid {
-            param: "axis".into(),
-            message: "a rotation in 3-D needs an axis of 3 components".into(),
-        }),
-        (2, Some(_)) => Err(Error::Invalid {
-            param: "axis".into(),
-            message: "a rotation in the plane takes no axis".into(),
-        }),
-        _ => Err(Error::Invalid {
-            param: "rotate".into(),
-            message: format!("is defined for points of dimension 2 or 3, got {dim}"),
+        _ => Err(Error::RotationAxis {
+            dim,
+            axis: axis.map(<[f64]>::len),
         }),
     }
-}
-
-/// Splits a `(dim + 1) x (dim + 1)` affine matrix (last row `0 ... 0 1`) or a
-/// `dim x dim` linear one into `(A, b)`.
-///
-/// # Errors
-/// Any other size, or an affine matrix whose last row is not `0 ... 0 1`.
-pub fn split_affine(
-    dim: usize,
-    rows: usize,
-    cols: usize,
-    m: &[f64],
-) -> Result<(Vec<f64>, Vec<f64>)> {
-    if rows == dim && cols == dim {
-        return Ok((m.to_vec(), vec![0.0; dim]));
-    }
-    if rows == dim + 1 && cols == dim + 1 {
-        let last = &m[dim * (dim + 1)..];
-        if last[..dim].iter().any(|&x| x != 0.0) || last[dim] != 1.0 {
-            return Err(Error::Invalid {
-                param: "matrix".into(),
-                message: format!("must be affine: its last row must be (0, ..., 0, 1), got {last:?} (a projective map would change the weights)"),
-            });
-        }
-        let mut a = Vec::with_capacity(dim * dim);
-        let mut b = Vec::with_capacity(dim);
-        for i in 0..dim {
-            a.extend_from_slice(&m[i * (dim + 1)..i * (dim + 1) + dim]);
-            b.push(m[i * (dim + 1) + dim]);
-        }
-        return Ok((a, b));
-    }
-    Err(Error::Invalid {
-        param: "matrix".into(),
-        message: format!(
-            "must be {dim} x {dim} or {} x {} for points of dimension {dim}, got {rows} x {cols}",
-            dim + 1,
-            dim + 1
-        ),
-    })
 }
 
 /// The product of `apply_along`: the operator's non-zeros `nz` (per result
@@ -1140,6 +1262,252 @@ mod tests {
                 .refine(1, &[0.25])
                 .unwrap();
             assert!(again == r && again.user.get().is_some());
+        }
+    }
+
+    /// A clamped curve of degree `p` in the plane over `knots` (open).
+    fn curve(p: usize, knots: &[f64]) -> TensorSpline {
+        let n = knots.len() - p - 1;
+        let pts: Vec<f64> = (0..2 * n).map(|i| (i as f64 * 0.71).sin()).collect();
+        TensorSpline::new(crate::SplineInput {
+            ndir: 1,
+            control_shape: &[n, 2],
+            control_points: &pts,
+            weights: None,
+            degree: &[Some(p as i64)],
+            knots: &[Some(knots)],
+            closed: &[false],
+        })
+        .unwrap()
+    }
+
+    fn clamped_knots(p: usize, interior: &[f64]) -> Vec<f64> {
+        let mut k = vec![0.0; p + 1];
+        k.extend_from_slice(interior);
+        k.extend(vec![1.0; p + 1]);
+        k
+    }
+
+    fn max_diff(a: &TensorSpline, b: &TensorSpline, x: &[f64]) -> f64 {
+        let (va, vb) = (a.evaluate(x).unwrap(), b.evaluate(x).unwrap());
+        va.iter()
+            .zip(&vb)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// The affine map runs on the homogeneous net: the points are the map of
+    /// the points to rounding (a few ulps, relative), the weights are the
+    /// same bits, and the solid evaluates as the map of the old one.
+    #[test]
+    fn affine_maps_the_homogeneous_net() {
+        for closed in [[false; 3], [false, true, false]] {
+            let s = crate::tensor::test_support::wavy_solid(4, 2, true, closed);
+            let a = [0.8, -0.6, 0.1, 0.6, 0.8, -0.2, 0.05, 0.3, 1.7];
+            let b = [1e3, -2.5, 0.125];
+            let t = s.affine(&a, &b).unwrap();
+            let bits = |w: &[f64]| w.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(t.weights().unwrap()), bits(s.weights().unwrap()));
+            for (p, q) in s
+                .control_points()
+                .chunks(3)
+                .zip(t.control_points().chunks(3))
+            {
+                for i in 0..3 {
+                    let want: f64 = (0..3).map(|j| a[i * 3 + j] * p[j]).sum::<f64>() + b[i];
+                    let scale: f64 =
+                        (0..3).map(|j| (a[i * 3 + j] * p[j]).abs()).sum::<f64>() + b[i].abs();
+                    assert!(
+                        (q[i] - want).abs() <= 4.0 * f64::EPSILON * scale,
+                        "{} vs {want}",
+                        q[i]
+                    );
+                }
+            }
+            let x: Vec<f64> = (0..90)
+                .map(|i| (f64::from(i) * 0.618_034).fract())
+                .collect();
+            // a refined solid's net is not rebuilt from its rounded points:
+            // the identity map leaves it, and every value, bit for bit
+            let r = s.refine(0, &[0.3, 0.7]).unwrap();
+            let same = r
+                .affine(&[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], &[0.0; 3])
+                .unwrap();
+            assert_eq!(
+                bits(&same.evaluate(&x).unwrap()),
+                bits(&r.evaluate(&x).unwrap())
+            );
+            let (vs, vt) = (s.evaluate(&x).unwrap(), t.evaluate(&x).unwrap());
+            for (p, q) in vs.chunks(3).zip(vt.chunks(3)) {
+                for i in 0..3 {
+                    let want: f64 = (0..3).map(|j| a[i * 3 + j] * p[j]).sum::<f64>() + b[i];
+                    assert!((q[i] - want).abs() <= 1e-12 * 1e3, "{} vs {want}", q[i]);
+                }
+            }
+        }
+    }
+
+    /// Elevation by 40 of a cubic with interior knots (one of them double):
+    /// the same curve to rounding, the degree and knot counts the rule says,
+    /// and quick (it took 1.4 s in a release build before).
+    #[test]
+    fn elevation_by_forty_is_exact_and_quick() {
+        let c = curve(3, &clamped_knots(3, &[0.2, 0.5, 0.5, 0.7]));
+        let t0 = std::time::Instant::now();
+        let e = c.elevate_degree(0, 40).unwrap();
+        let took = t0.elapsed();
+        assert!(took.as_secs_f64() < 2.0, "{took:?}");
+        assert_eq!(e.dirs[0].degree, 43);
+        // each of the 4 distinct knot values of the domain's inside gains 40 copies
+        assert_eq!(e.dirs[0].n, 8 + 40 * 4);
+        let x: Vec<f64> = (0..=200).map(|i| f64::from(i) / 200.0).collect();
+        assert!(max_diff(&c, &e, &x) <= 1e-14, "{}", max_diff(&c, &e, &x));
+    }
+
+    /// No cap on `times` but the multiplicity rule: a degree-64 curve (the
+    /// highest degree) takes a knot 64 times, and one more is refused with
+    /// the argument and the real numbers.
+    #[test]
+    fn insertion_is_limited_by_the_multiplicity_rule_alone() {
+        let p = 64;
+        let c = curve(p, &clamped_knots(p, &[0.5]));
+        let r = c.insert_knot(0, 0.25, 64).unwrap();
+        assert_eq!(r.dirs[0].n, c.dirs[0].n + 64);
+        let x: Vec<f64> = (0..=50).map(|i| f64::from(i) / 50.0).collect();
+        assert!(max_diff(&c, &r, &x) <= 1e-12, "{}", max_diff(&c, &r, &x));
+        let e = c.insert_knot(0, 0.5, 64).unwrap_err().to_string();
+        assert!(
+            e.starts_with("times: ")
+                && e.contains("knot 0.5 would have multiplicity 65 (1 + 64 inserted)")
+                && e.contains("at most 64 times for degree 64"),
+            "{e}"
+        );
+        let e = c.refine(0, &[0.5; 70]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("values: ") && e.contains("multiplicity 71 (1 + 70"),
+            "{e}"
+        );
+    }
+
+    /// `elevate_degree` has no cap of its own on `times`: the degree rule and
+    /// the size limit decide, before the work.
+    #[test]
+    fn elevation_is_limited_by_the_degree_rule_and_the_size_limit() {
+        let c = curve(3, &clamped_knots(3, &[0.5]));
+        assert_eq!(c.elevate_degree(0, 61).unwrap().dirs[0].degree, 64);
+        let e = c.elevate_degree(0, 62).unwrap_err().to_string();
+        assert!(e.contains("65"), "{e}");
+        let e = c.elevate_degree(0, i64::MAX).unwrap_err().to_string();
+        assert!(e.contains("degree"), "{e}");
+    }
+
+    /// The compressed identity gives the plain identity's operators bit for
+    /// bit: knot insertion, clamping an unclamped direction, splitting,
+    /// elevation and reversal of directions of 200 points, degrees 0 to 4.
+    #[test]
+    fn the_compressed_identity_gives_the_same_operators() {
+        for p in 0..=4usize {
+            let n = 200;
+            // unclamped, with a double knot
+            let mut knots: Vec<f64> = (0..n + p + 1).map(|i| i as f64 * 0.37).collect();
+            if p >= 2 {
+                knots[60] = knots[61];
+            }
+            let dir = Direction::new(p, knots.clone(), n, false);
+            let lo = knots[p];
+            let hi = knots[n];
+            let x = lo + 0.3 * (hi - lo);
+            type Op = Box<dyn Fn(&FatCurve) -> Vec<FatCurve>>;
+            let ops: Vec<Op> = vec![
+                Box::new(move |c: &FatCurve| vec![c.refine(&[x, x, lo + 0.71 * (hi - lo)])]),
+                Box::new(|c: &FatCurve| vec![c.clamp()]),
+                Box::new(move |c: &FatCurve| {
+                    let (a, b) = c.clamp().split(x);
+                    vec![a, b]
+                }),
+                Box::new(|c: &FatCurve| vec![c.reversed()]),
+                Box::new(move |c: &FatCurve| {
+                    vec![if p == 0 {
+                        c.clone()
+                    } else {
+                        c.clamp().elevate(5)
+                    }]
+                }),
+            ];
+            let k = 2 * (3 * p + 4) + 3;
+            for op in &ops {
+                let plain = plain_operators(&dir, op).unwrap();
+                let colored = colored_operators(&dir, k, op)
+                    .unwrap()
+                    .expect("rows within the band");
+                for (a, b) in plain.iter().zip(&colored) {
+                    assert_eq!(a.knots, b.knots);
+                    assert_eq!(a.rows.len(), b.rows.len());
+                    for (ra, rb) in a.rows.iter().zip(&b.rows) {
+                        let bits = |r: &[(usize, f64)]| {
+                            r.iter().map(|&(j, v)| (j, v.to_bits())).collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(ra), bits(rb), "degree {p}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// A long direction (4500 points, above the plain identity's block of
+    /// 4096) runs on the compressed identity: reversal, splitting and
+    /// refinement give the same curve.
+    #[test]
+    fn a_long_direction_gives_the_same_curve() {
+        let n = 4500;
+        let interior: Vec<f64> = (1..n - 3).map(|i| i as f64 / (n - 3) as f64).collect();
+        let c = curve(3, &clamped_knots(3, &interior));
+        let x: Vec<f64> = (0..=97).map(|i| f64::from(i) / 97.0).collect();
+        let mirrored: Vec<f64> = x.iter().map(|t| 1.0 - t).collect();
+        let r = c.reverse(0).unwrap();
+        let (vc, vr) = (c.evaluate(&x).unwrap(), r.evaluate(&mirrored).unwrap());
+        // the mirrored parameters and knots are rounded: times the speed, about n
+        let d = vc
+            .iter()
+            .zip(&vr)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(d <= 1e-11, "{d}");
+        let (a, b) = c.split(0, 0.37).unwrap();
+        let (lo, hi): (Vec<f64>, Vec<f64>) = x.iter().partition(|&&t| t <= 0.37);
+        assert!(max_diff(&c, &a, &lo) <= 1e-13 && max_diff(&c, &b, &hi) <= 1e-13);
+        let f = c.refine(0, &[0.123_456, 0.5, 0.987]).unwrap();
+        assert_eq!(f.dirs[0].n, n + 3);
+        assert!(max_diff(&c, &f, &x) <= 1e-13);
+    }
+
+    /// Split, clamp and reversal are operators on the identity like the
+    /// others: a closed direction splits into parts that join, reverses
+    /// into the mirrored spline, and clamps into the same geometry.
+    #[test]
+    fn split_clamp_and_reverse_of_a_closed_direction() {
+        let s = crate::tensor::test_support::wavy_solid(5, 2, true, [false, true, false]);
+        let (lo, hi) = s.dirs[1].domain();
+        let mid = lo + 0.3 * (hi - lo);
+        let (a, b) = s.split(1, mid).unwrap();
+        let c = s.clamped().unwrap();
+        let r = s.reverse(1).unwrap();
+        assert!(r.dirs[1].closed && !c.dirs[1].closed);
+        for i in 0..40 {
+            let u = f64::from(i) / 39.0;
+            let v = lo + (hi - lo) * (f64::from(i) * 0.618_034).fract();
+            let w = (f64::from(i) * 0.414_214).fract();
+            let want = s.evaluate(&[u, v, w]).unwrap();
+            let part = if v <= mid { &a } else { &b };
+            for got in [
+                part.evaluate(&[u, v, w]).unwrap(),
+                c.evaluate(&[u, v, w]).unwrap(),
+                r.evaluate(&[u, lo + hi - v, w]).unwrap(),
+            ] {
+                for k in 0..3 {
+                    assert!((got[k] - want[k]).abs() <= 1e-13, "{got:?} vs {want:?}");
+                }
+            }
         }
     }
 

@@ -1,13 +1,19 @@
 //! The Python module `bsolid._core`: array conversion and error mapping over
-//! `bsolid-core`, nothing else. Every core error becomes a `ValueError` with
-//! the core's message; the heavy work runs with the GIL released.
+//! `bsolid-core`, nothing else. A core error becomes a `ValueError` with the
+//! core's message (a `MemoryError`, `KeyboardInterrupt` or `RuntimeError` for
+//! the few that are not the caller's mistake, see [`value_error`]); the heavy
+//! work runs with the GIL released.
+//!
+//! The crate takes the workspace lints, `unsafe_code = "deny"` among them:
+//! `fill_new` alone allows it, for its two calls.
 
+use bsolid_core::error::ErrorKind;
 use bsolid_core::{basis, shapes, Error, SplineInput, TensorSpline};
 use numpy::{
     IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::mem::MaybeUninit;
@@ -16,12 +22,15 @@ use std::mem::MaybeUninit;
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// A core error as Python sees it: `MemoryError` for an allocation the
-/// system refused, `ValueError` for everything else (a size above the limit
+/// system refused, `KeyboardInterrupt` for a computation stopped by Ctrl-C,
+/// `RuntimeError` for a broken internal invariant (a bug, not the caller's
+/// mistake), `ValueError` for everything else (a size above the limit
 /// included: it is the user's number that is too large).
 fn value_error(e: Error) -> PyErr {
-    match e {
-        Error::OutOfMemory { .. } => PyMemoryError::new_err(e.to_string()),
-        Error::Interrupted => PyKeyboardInterrupt::new_err(""),
+    match e.kind() {
+        ErrorKind::OutOfMemory => PyMemoryError::new_err(e.to_string()),
+        ErrorKind::Interrupted => PyKeyboardInterrupt::new_err(""),
+        ErrorKind::Internal => PyRuntimeError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }
@@ -59,6 +68,10 @@ fn rows<'py>(
 /// The result's size is checked against the core's limit first (`param`
 /// names the argument that sets it), and a large array comes from
 /// `numpy.empty`, so a refused allocation is a `MemoryError`.
+// The binding's only unsafe code: NumPy's uninitialised constructor and the
+// slice over the array's memory, each with its SAFETY argument below. The
+// workspace denies `unsafe_code`; it is allowed here alone.
+#[allow(unsafe_code)]
 fn fill_new<'py>(
     py: Python<'py>,
     param: &str,
@@ -343,12 +356,13 @@ impl PyTensorSpline {
     fn quadrature<'py>(
         &self,
         py: Python<'py>,
-        nq: [usize; 3],
+        nq: Option<[usize; 3]>,
     ) -> PyResult<(
         Bound<'py, PyArrayDyn<f64>>,
         Bound<'py, PyArrayDyn<f64>>,
         Bound<'py, PyArrayDyn<f64>>,
     )> {
+        let nq = nq.unwrap_or_else(|| self.inner.default_quadrature_points());
         let q = py
             .detach(|| self.inner.quadrature(nq))
             .map_err(value_error)?;
@@ -372,16 +386,27 @@ impl PyTensorSpline {
             Ok(())
         })
     }
+    /// `(valid, orientation, min_det, max_det, folded, degenerate, cells)`,
+    /// each cell `(index, bounds, min_det, max_det, argmin, min_abs_boundary)`.
     #[allow(clippy::type_complexity)]
-    fn cell_jacobians(
+    fn validity(
         &self,
         py: Python<'_>,
-        k: usize,
-    ) -> PyResult<Vec<([usize; 3], [(f64, f64); 3], f64, f64, [f64; 3], f64)>> {
-        let cells = py
-            .detach(|| self.inner.cell_jacobians(k))
+        samples: usize,
+    ) -> PyResult<(
+        bool,
+        i8,
+        f64,
+        f64,
+        Vec<usize>,
+        Vec<usize>,
+        Vec<([usize; 3], [(f64, f64); 3], f64, f64, [f64; 3], f64)>,
+    )> {
+        let v = py
+            .detach(|| self.inner.validity(samples))
             .map_err(value_error)?;
-        Ok(cells
+        let cells = v
+            .cells
             .into_iter()
             .map(|c| {
                 (
@@ -393,14 +418,23 @@ impl PyTensorSpline {
                     c.min_abs_boundary,
                 )
             })
-            .collect())
+            .collect();
+        Ok((
+            v.valid,
+            v.orientation,
+            v.min_det,
+            v.max_det,
+            v.folded,
+            v.degenerate,
+            cells,
+        ))
     }
     #[allow(clippy::type_complexity)]
     fn invert<'py>(
         &self,
         py: Python<'py>,
         points: PyReadonlyArrayDyn<'py, f64>,
-        tol: f64,
+        tol: Option<f64>,
     ) -> PyResult<(
         Bound<'py, PyArrayDyn<f64>>,
         Vec<bool>,
@@ -408,6 +442,7 @@ impl PyTensorSpline {
     )> {
         let n = points.shape().first().copied().unwrap_or(0);
         let p = slice(&points, "points")?;
+        let tol = tol.unwrap_or_else(|| self.inner.default_invert_tol());
         let r = py
             .detach(|| self.inner.invert(p, tol))
             .map_err(value_error)?;
@@ -476,6 +511,15 @@ impl PyTensorSpline {
             .map(|inner| Self { inner })
             .collect())
     }
+    fn edges(&self) -> PyResult<Vec<Self>> {
+        Ok(self
+            .inner
+            .edges()
+            .map_err(value_error)?
+            .into_iter()
+            .map(|inner| Self { inner })
+            .collect())
+    }
 }
 
 fn wrap(r: bsolid_core::Result<TensorSpline>) -> PyResult<PyTensorSpline> {
@@ -519,32 +563,22 @@ fn mesh_dict<'py>(
 /// The mesh of a grid of points (`MakeMesh` / `MakePolyhedrons`); `tol`
 /// None welds by the core's relative rule.
 #[pyfunction]
-#[pyo3(signature = (grid, closed, tol=None))]
+#[pyo3(signature = (name, axes, grid, closed, tol=None))]
 fn mesh_from_grid<'py>(
     py: Python<'py>,
+    name: &str,
+    axes: usize,
     grid: PyReadonlyArrayDyn<'py, f64>,
     closed: Vec<bool>,
     tol: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let shape = grid.shape().to_vec();
-    if shape.len() < 3 || shape.len() > 4 {
-        return Err(PyValueError::new_err(format!(
-            "grid must have shape (m, n, dim) or (l, m, n, dim), got {} axes",
-            shape.len()
-        )));
-    }
-    let nd = shape.len() - 1;
-    let dim = shape[nd];
-    if closed.len() != nd {
-        return Err(PyValueError::new_err(format!(
-            "closed must have one entry per grid axis ({nd}), got {}",
-            closed.len()
-        )));
-    }
     let g = slice(&grid, "grid")?;
     let m = py
-        .detach(|| bsolid_core::mesh::grid_mesh(g, &shape[..nd], dim, &closed, tol))
+        .detach(|| bsolid_core::mesh::mesh_of_grid(name, axes, g, &shape, &closed, tol))
         .map_err(value_error)?;
+    let nd = axes;
+    let dim = shape[nd];
     let d = mesh_dict(py, &m, dim, nd)?;
     d.set_item(
         "node_to_point",
@@ -643,7 +677,10 @@ fn rotation_matrix(dim: usize, angle: f64, axis: Option<Vec<f64>>) -> PyResult<V
     bsolid_core::ops::rotation_matrix(dim, angle, axis.as_deref()).map_err(value_error)
 }
 
-/// Splits an affine or linear matrix into (A, b).
+/// Splits a matrix as Python passes it (its shape and its values, row-major)
+/// into `(A, b)` for `TensorSpline::affine`: a `dim x dim` linear one, or a
+/// `(dim + 1) x (dim + 1)` affine one whose last row is `0 ... 0 1`. Parsing
+/// the user's matrix is the binding's; the messages are the core's variants.
 #[pyfunction]
 fn split_affine(
     dim: usize,
@@ -651,7 +688,36 @@ fn split_affine(
     cols: usize,
     m: Vec<f64>,
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
-    bsolid_core::ops::split_affine(dim, rows, cols, &m).map_err(value_error)
+    if rows.checked_mul(cols) != Some(m.len()) {
+        return Err(value_error(Error::DataLength {
+            param: "matrix".into(),
+            shape: vec![rows, cols],
+            expected: rows.saturating_mul(cols),
+            got: m.len(),
+        }));
+    }
+    if rows == dim && cols == dim {
+        return Ok((m, vec![0.0; dim]));
+    }
+    if rows != dim + 1 || cols != dim + 1 {
+        return Err(value_error(Error::MatrixSize {
+            dim,
+            got: format!("{rows} x {cols}"),
+        }));
+    }
+    let (body, last) = m.split_at(dim * cols);
+    if last[..dim].iter().any(|&x| x != 0.0) || last[dim] != 1.0 {
+        return Err(value_error(Error::NotAffine {
+            last_row: last.to_vec(),
+        }));
+    }
+    let mut a = Vec::with_capacity(dim * dim);
+    let mut b = Vec::with_capacity(dim);
+    for row in body.chunks_exact(cols) {
+        a.extend_from_slice(&row[..dim]);
+        b.push(row[dim]);
+    }
+    Ok((a, b))
 }
 
 /// `BSplineBasis[{degree, knots}, index, t]`, or its `deriv`-th derivative, at every t.
@@ -721,6 +787,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(set_max_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(max_bytes, m)?)?;
     m.add("MAX_DEGREE", bsolid_core::limits::MAX_DEGREE)?;
+    m.add("HEX_FACES", bsolid_core::mesh::HEX_FACES.to_vec())?;
     m.add("DEFAULT_MAX_BYTES", bsolid_core::limits::DEFAULT_MAX_BYTES)?;
     m.add_function(wrap_pyfunction!(basis_function, m)?)?;
     m.add_function(wrap_pyfunction!(default_knots, m)?)?;
