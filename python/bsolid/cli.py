@@ -94,22 +94,25 @@ def _plot_points(text):
 
 
 def _image_size(text):
+    from . import plot
+
     size = _numbers(text, int)
-    if len(size) != 2:
-        raise argparse.ArgumentTypeError(f"2 numbers (width, height) are needed, got {len(size)}")
-    for c in size:
-        if not 16 <= c <= MAX_IMAGE_SIDE:
-            raise argparse.ArgumentTypeError(f"width and height must be from 16 to {MAX_IMAGE_SIDE} pixels, got {c}")
-    return size
+    try:
+        size = plot.checked_image_size(size)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if max(size) > MAX_IMAGE_SIDE:
+        raise argparse.ArgumentTypeError(f"width and height must be at most {MAX_IMAGE_SIDE} pixels on the command line, got {max(size)}")
+    return list(size)
 
 
 def _view_point(text):
-    vp = _numbers(text, float)
-    if len(vp) != 3:
-        raise argparse.ArgumentTypeError(f"3 numbers are needed, got {len(vp)}")
-    if not all(math.isfinite(x) for x in vp) or not any(vp):
-        raise argparse.ArgumentTypeError(f"3 finite numbers, not all zero, are needed, got {text!r}")
-    return vp
+    from . import plot
+
+    try:
+        return list(plot.checked_view_point(_numbers(text, float)))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _opacity(text):

@@ -51,6 +51,33 @@ def _check_image(image_size, scale, name):
         raise ValueError(f"{name}: a picture of {w:.0f} x {h:.0f} pixels would need {need:.0f} bytes, above the limit of {limits()['max_bytes']} bytes")
 
 
+#: The shortest side of a picture in pixels.
+MIN_IMAGE_SIDE = 16
+
+
+def checked_view_point(view_point) -> tuple:
+    """A ViewPoint as 3 floats: finite, not all zero (the rule of :class:`Scene`
+    and of the command line's ``--view-point``)."""
+    vp = np.asarray(view_point, dtype=float)
+    if vp.shape != (3,) or not np.isfinite(vp).all() or not np.any(vp):
+        raise ValueError(f"view_point must be 3 finite numbers, not all zero, got {view_point!r}")
+    return tuple(float(x) for x in vp)
+
+
+def checked_image_size(image_size) -> tuple:
+    """An image size as 2 ints, each at least :data:`MIN_IMAGE_SIDE` and the
+    picture within :data:`MAX_IMAGE_SIDE` and the size limit (the rule of
+    :class:`Scene` and of the command line's ``--size``)."""
+    size = tuple(image_size)
+    if len(size) != 2:
+        raise ValueError(f"image_size must be 2 numbers (width, height), got {image_size!r}")
+    w, h = size
+    if not (w >= MIN_IMAGE_SIDE and h >= MIN_IMAGE_SIDE):
+        raise ValueError(f"image_size must be at least {MIN_IMAGE_SIDE} x {MIN_IMAGE_SIDE} pixels, got {image_size!r}")
+    _check_image((w, h), 1.0, "image_size")
+    return int(w), int(h)
+
+
 @dataclass(frozen=True)
 class Style:
     """How an item is drawn: face ``color`` and ``opacity``, ``edgecolor`` and
@@ -185,16 +212,11 @@ class Scene:
     """
 
     def __init__(self, *items, view_point=(1.3, -2.4, 2.0), boxed=True, axes=False, image_size=(720, 560), lighting=True, title=None, dpi=100):
-        vp = np.asarray(view_point, dtype=float)
-        if vp.shape != (3,) or not np.isfinite(vp).all() or not np.any(vp):
-            raise ValueError(f"view_point must be 3 finite numbers, not all zero, got {view_point!r}")
-        w, h = image_size
-        if not (w >= 16 and h >= 16):
-            raise ValueError(f"image_size must be at least 16 x 16 pixels, got {image_size!r}")
-        _check_image((w, h), 1.0, "image_size")
+        vp = checked_view_point(view_point)
+        w, h = checked_image_size(image_size)
         if not (isinstance(dpi, (int, float)) and math.isfinite(dpi) and dpi > 0):
             raise ValueError(f"dpi must be a positive finite number, got {dpi!r}")
-        object.__setattr__(self, "view_point", tuple(float(x) for x in vp))
+        object.__setattr__(self, "view_point", vp)
         object.__setattr__(self, "boxed", bool(boxed))
         object.__setattr__(self, "axes", bool(axes))
         object.__setattr__(self, "image_size", (int(w), int(h)))
