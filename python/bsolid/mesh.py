@@ -205,24 +205,9 @@ class QuadMesh(_Mesh):
 
 def _hex_boundary(cells):
     """The faces of hexahedra (VTK order) used by exactly one cell, collapsed
-    vertices removed: (quads, triangles), outward for cells of positive volume."""
-    faces = cells[:, HEX_FACES].reshape(-1, 4)
-    quads, tris = [], []
-    keys = {}
-    for f in faces.tolist():
-        r = []
-        for v in f:
-            if not r or r[-1] != v:
-                r.append(v)
-        while len(r) > 1 and r[0] == r[-1]:
-            r.pop()
-        if len(r) < 3 or len(set(r)) != len(r):
-            continue
-        k = tuple(sorted(r))
-        keys[k] = None if k in keys else r
-    for r in keys.values():
-        if r is not None:
-            (quads if len(r) == 4 else tris).append(r)
+    vertices removed: (quads, triangles), outward for cells of positive volume
+    (the core's rule, ``hex_cells_boundary``)."""
+    quads, tris = _core.hex_cells_boundary(np.asarray(cells).tolist())
     return np.array(quads, dtype=np.int64).reshape(-1, 4), np.array(tris, dtype=np.int64).reshape(-1, 3)
 
 

@@ -269,6 +269,44 @@ fn ring(v: &[usize], min: usize) -> Option<Vec<usize>> {
     (u.len() == r.len() && r.len() >= min).then_some(r)
 }
 
+/// The boundary of a hexahedral mesh given by its cells alone (8 point
+/// indices each in VTK order, a collapsed cell repeating some): the cell
+/// faces ([`HEX_FACES`]) used by exactly one cell, with collapsed vertices
+/// removed by the rule of the grid meshes' boundary ([`ring`]: a face left
+/// with fewer than 3 distinct vertices, or folded, is dropped), as quads and
+/// triangles in the order first met, outward for cells of positive volume.
+pub fn hex_cells_boundary(cells: &[[usize; 8]]) -> (Vec<[usize; 4]>, Vec<[usize; 3]>) {
+    let mut seen: HashMap<Vec<usize>, Option<usize>> = HashMap::new();
+    let mut faces: Vec<Vec<usize>> = Vec::new();
+    for c in cells {
+        for f in &HEX_FACES {
+            let Some(r) = ring(&f.map(|x| c[x]), 3) else {
+                continue;
+            };
+            let mut key = r.clone();
+            key.sort_unstable();
+            match seen.get_mut(&key) {
+                Some(once) => *once = None,
+                None => {
+                    seen.insert(key, Some(faces.len()));
+                    faces.push(r);
+                }
+            }
+        }
+    }
+    let mut once: Vec<usize> = seen.into_values().flatten().collect();
+    once.sort_unstable();
+    let (mut quads, mut tris) = (Vec::new(), Vec::new());
+    for i in once {
+        match faces[i][..] {
+            [a, b, c, d] => quads.push([a, b, c, d]),
+            [a, b, c] => tris.push([a, b, c]),
+            _ => {}
+        }
+    }
+    (quads, tris)
+}
+
 /// Classes of points that coincide within `thr` (per coordinate), among `which`
 /// (increasing): spatial hashing on the first three coordinates with cells at
 /// least `thr` wide, so a match lies in one of the 3^3 neighbouring cells.
@@ -984,6 +1022,23 @@ impl TensorSpline {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two cubes side by side lose their shared face (10 quads); a cell with
+    /// a collapsed edge (a wedge) gives two triangles and drops its
+    /// collapsed face, by the grid meshes' rule.
+    #[test]
+    fn boundary_of_hexahedra_given_by_cells() {
+        let (q, t) = hex_cells_boundary(&[[0, 1, 2, 3, 4, 5, 6, 7], [1, 8, 9, 2, 5, 10, 11, 6]]);
+        assert_eq!((q.len(), t.len()), (10, 0));
+        assert!(!q.iter().any(|f| {
+            let mut s = f.to_vec();
+            s.sort_unstable();
+            s == [1, 2, 5, 6]
+        }));
+        // the edge 4-5 collapsed onto 7-6: vertices 4 = 7 and 5 = 6
+        let (q, t) = hex_cells_boundary(&[[0, 1, 2, 3, 7, 6, 6, 7]]);
+        assert_eq!((q.len(), t.len()), (3, 2), "{q:?} {t:?}");
+    }
 
     fn cube_grid(n: usize) -> Vec<f64> {
         let mut g = Vec::new();

@@ -587,6 +587,17 @@ fn mesh_from_grid<'py>(
     Ok(d)
 }
 
+/// `(quads, triangles)` of the boundary of hexahedra given by their cells
+/// (`bsolid_core::mesh::hex_cells_boundary`).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn hex_cells_boundary(
+    py: Python<'_>,
+    cells: Vec<[usize; 8]>,
+) -> (Vec<[usize; 4]>, Vec<[usize; 3]>) {
+    py.detach(|| bsolid_core::mesh::hex_cells_boundary(&cells))
+}
+
 /// Exact shapes and spline-building operations (`bsolid_core::shapes`).
 #[pyfunction]
 fn shape_box(origin: [f64; 3], size: [f64; 3]) -> PyResult<PyTensorSpline> {
@@ -804,6 +815,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(op_loft, m)?,
         wrap_pyfunction!(op_sweep, m)?,
         wrap_pyfunction!(mesh_from_grid, m)?,
+        wrap_pyfunction!(hex_cells_boundary, m)?,
     ] {
         m.add_function(f)?;
     }
