@@ -1,6 +1,9 @@
 //! Criterion benchmarks of the evaluator: scattered points and a tensor grid
 //! on a 20 x 20 x 20 cubic NURBS solid (seeded random net, non-uniform knots,
-//! weights in [0.5, 2]). Throughput is reported in points per second.
+//! weights in [0.5, 2]), which the power-form kernels serve; the same on
+//! solids of degree 5 (the stack-array recurrence) and 10 (the heap
+//! recurrence), a second derivative and a polynomial cubic surface.
+//! Throughput is reported in points per second.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
@@ -21,11 +24,23 @@ impl Rng {
 }
 
 fn nurbs_solid(n: usize, p: usize, rng: &mut Rng) -> TensorSpline {
-    let count = n * n * n;
-    let points: Vec<f64> = (0..count * 3).map(|_| rng.next() * 2.0 - 1.0).collect();
+    spline(3, n, p, 3, true, rng)
+}
+
+/// `ndir` directions of `n` control points and degree `p` in R^dim.
+fn spline(
+    ndir: usize,
+    n: usize,
+    p: usize,
+    dim: usize,
+    rational: bool,
+    rng: &mut Rng,
+) -> TensorSpline {
+    let count = n.pow(ndir as u32);
+    let points: Vec<f64> = (0..count * dim).map(|_| rng.next() * 2.0 - 1.0).collect();
     let weights: Vec<f64> = (0..count).map(|_| 0.5 + 1.5 * rng.next()).collect();
     // non-uniform clamped knots: sorted random interior knots
-    let knots: Vec<Vec<f64>> = (0..3)
+    let knots: Vec<Vec<f64>> = (0..ndir)
         .map(|_| {
             let mut inner: Vec<f64> = (0..n - p - 1).map(|_| 0.05 + 0.9 * rng.next()).collect();
             inner.sort_by(f64::total_cmp);
@@ -37,16 +52,18 @@ fn nurbs_solid(n: usize, p: usize, rng: &mut Rng) -> TensorSpline {
         .collect();
     let kr: Vec<Option<&[f64]>> = knots.iter().map(|k| Some(k.as_slice())).collect();
     let deg = Some(p as i64);
+    let mut shape = vec![n; ndir];
+    shape.push(dim);
     TensorSpline::new(SplineInput {
-        ndir: 3,
-        control_shape: &[n, n, n, 3],
+        ndir,
+        control_shape: &shape,
         control_points: &points,
-        weights: Some((&[n, n, n], &weights)),
-        degree: &[deg, deg, deg],
+        weights: rational.then_some((&shape[..ndir], &weights[..])),
+        degree: &vec![deg; ndir],
         knots: &kr,
-        closed: &[false; 3],
+        closed: &vec![false; ndir],
     })
-    .expect("valid solid")
+    .expect("valid spline")
 }
 
 fn bench(c: &mut Criterion) {
@@ -70,6 +87,41 @@ fn bench(c: &mut Criterion) {
     group.throughput(Throughput::Elements(1_000_000));
     group.bench_function("grid-100^3", |b| {
         b.iter(|| black_box(solid.evaluate_grid(&[&g, &g, &g], None).expect("in domain")))
+    });
+    group.finish();
+
+    for (p, n) in [(5usize, 100_000usize), (10, 10_000)] {
+        let solid = spline(3, 12, p, 3, true, &mut rng);
+        let params: Vec<f64> = (0..n * 3).map(|_| rng.next()).collect();
+        let mut group = c.benchmark_group(format!("nurbs-12x12x12-degree-{p}"));
+        group.sample_size(10);
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_with_input(BenchmarkId::new("scattered", n), &params, |b, p| {
+            b.iter(|| black_box(solid.evaluate(p).expect("in domain")))
+        });
+        group.bench_with_input(BenchmarkId::new("jacobian", n), &params, |b, p| {
+            b.iter(|| black_box(solid.jacobian(p).expect("in domain")))
+        });
+        group.bench_with_input(BenchmarkId::new("d2u-dw", n), &params, |b, p| {
+            b.iter(|| black_box(solid.derivative(p, &[2, 0, 1]).expect("in domain")))
+        });
+        group.finish();
+    }
+
+    let surface = spline(2, 30, 3, 3, false, &mut rng);
+    let n = 1_000_000usize;
+    let params: Vec<f64> = (0..n * 2).map(|_| rng.next()).collect();
+    let mut group = c.benchmark_group("bspline-surface-30x30-cubic");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_with_input(BenchmarkId::new("scattered", n), &params, |b, p| {
+        b.iter(|| black_box(surface.evaluate(p).expect("in domain")))
+    });
+    group.bench_with_input(BenchmarkId::new("jacobian", n), &params, |b, p| {
+        b.iter(|| black_box(surface.jacobian(p).expect("in domain")))
+    });
+    group.bench_with_input(BenchmarkId::new("d2u-dv", n), &params, |b, p| {
+        b.iter(|| black_box(surface.derivative(p, &[2, 1]).expect("in domain")))
     });
     group.finish();
 }
