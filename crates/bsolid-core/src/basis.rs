@@ -4,6 +4,7 @@
 
 use crate::error::{check_finite, Error, Result};
 use crate::knots::{find_span, validate};
+use crate::tensor::STACK_MAX_DEGREE;
 
 /// Reusable work space for [`ders_basis_funs`], sized for one degree and a
 /// highest derivative order, so that evaluating many points allocates once.
@@ -78,18 +79,18 @@ pub fn basis_funs_inv(
     out: &mut [f64],
 ) {
     debug_assert_eq!(s.degree, degree);
-    if degree < 16 {
+    if degree <= STACK_MAX_DEGREE {
         // left/right on the stack: no heap traffic in the hot loop
-        let mut left = [0.0f64; 16];
-        let mut right = [0.0f64; 16];
+        let mut left = [0.0f64; STACK_MAX_DEGREE + 1];
+        let mut right = [0.0f64; STACK_MAX_DEGREE + 1];
         basis_inv_core(knots, span, degree, t, inv, &mut left, &mut right, out);
     } else {
         basis_inv_core(knots, span, degree, t, inv, &mut s.left, &mut s.right, out);
     }
 }
 
-/// [`basis_funs_inv`] into a fixed array, for degrees below 8: everything on
-/// the stack, for the value kernel.
+/// [`basis_funs_inv`] into a fixed array of `M > degree` values: everything on
+/// the stack, for the stack-array kernels (degrees up to [`STACK_MAX_DEGREE`]).
 #[inline(always)]
 pub fn basis_funs_fixed<const M: usize>(
     knots: &[f64],

@@ -1,11 +1,24 @@
 //! Derivative sets: the multi-indices a call needs, which are returned, and
 //! the quotient rule that turns homogeneous derivatives into rational ones.
 
+/// What a call asks for, which decides its kernels (see [`super::Strategy::choose`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Request {
+    /// Points.
+    Values,
+    /// The first derivatives of every direction, component-major.
+    Jacobian,
+    /// One mixed derivative of an order above 0 (with, when rational, every
+    /// lower one its quotient rule needs).
+    Derivative,
+}
+
 /// A downward-closed set of derivative multi-indices in lexicographic order,
 /// which of them are returned, and the quotient-rule table that turns the
 /// homogeneous derivatives into those of the rational map.
 #[derive(Debug, Clone)]
 pub(super) struct DerivSet {
+    pub(super) request: Request,
     pub(super) indices: Vec<[usize; 3]>,
     pub(super) max: [usize; 3],
     /// Positions in `indices` of the returned multi-indices.
@@ -102,6 +115,7 @@ pub(super) fn binomial(n: usize, k: usize) -> f64 {
 
 impl DerivSet {
     pub(super) fn build(
+        request: Request,
         mut indices: Vec<[usize; 3]>,
         outputs: Vec<[usize; 3]>,
         component_major: bool,
@@ -135,6 +149,7 @@ impl DerivSet {
         }
         let outputs = outputs.iter().filter_map(|m| pos(m, &indices)).collect();
         Self {
+            request,
             indices,
             max,
             outputs,
@@ -145,14 +160,24 @@ impl DerivSet {
     }
 
     pub(super) fn value(rational: bool) -> Self {
-        Self::build(vec![[0, 0, 0]], vec![[0, 0, 0]], false, rational)
+        Self::build(
+            Request::Values,
+            vec![[0, 0, 0]],
+            vec![[0, 0, 0]],
+            false,
+            rational,
+        )
     }
 
     /// The derivative `m`: for a rational spline every multi-index of the box
-    /// `0..=m` (lexicographic), combined by [`QuotientBox`].
+    /// `0..=m` (lexicographic), combined by [`QuotientBox`]. The order 0 is
+    /// the value, asked for as such.
     pub(super) fn derivative(m: [usize; 3], degree: [usize; 3], rational: bool) -> Self {
+        if m == [0, 0, 0] {
+            return Self::value(rational);
+        }
         if !rational {
-            return Self::build(vec![m], vec![m], false, false);
+            return Self::build(Request::Derivative, vec![m], vec![m], false, false);
         }
         let mut indices = Vec::with_capacity((m[0] + 1) * (m[1] + 1) * (m[2] + 1));
         for a in 0..=m[0] {
@@ -163,6 +188,7 @@ impl DerivSet {
             }
         }
         Self {
+            request: Request::Derivative,
             outputs: vec![indices.len() - 1],
             terms: Vec::new(),
             indices,
@@ -184,7 +210,7 @@ impl DerivSet {
         if rational {
             indices.push([0, 0, 0]);
         }
-        Self::build(indices, units, true, rational)
+        Self::build(Request::Jacobian, indices, units, true, rational)
     }
 
     /// Turns the homogeneous derivatives `hom` (stride `c` per multi-index) into

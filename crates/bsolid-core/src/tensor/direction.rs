@@ -23,7 +23,7 @@ pub struct Direction {
     lo: f64,
     hi: f64,
     last_span: usize,
-    /// For degrees below [`super::power_form::MAXK`]: the non-zero basis functions of
+    /// For degrees up to [`super::POWER_FORM_MAX_DEGREE`]: the non-zero basis functions of
     /// each span in power form about the span's nearer end (see [`PowerForm`]).
     pub(crate) poly: PowerForm,
 }

@@ -5,6 +5,7 @@
 use rayon::prelude::*;
 
 use super::derivs::DerivSet;
+use super::strategy::Strategy;
 use super::{dir_prefix, filled, kind_name, Slot, TensorSpline, CHUNK, MAX_DERIV, PARAM_NAMES};
 use crate::error::{Error, Result};
 
@@ -129,14 +130,51 @@ impl TensorSpline {
     /// # Errors
     /// A bad parameter, or an `out` of the wrong length.
     pub fn evaluate_into<T: Slot>(&self, params: &[f64], out: &mut [T]) -> Result<()> {
+        self.values_into(None, params, out)
+    }
+
+    /// [`Self::evaluate`] by the kernels of `strategy`, for the tests that
+    /// hold every kernel to the same results.
+    ///
+    /// # Errors
+    /// A bad parameter, or a strategy that does not serve this spline
+    /// ([`Strategy::serves`]).
+    #[doc(hidden)]
+    pub fn evaluate_with(&self, strategy: Strategy, params: &[f64]) -> Result<Vec<f64>> {
+        filled(self.dim * (params.len() / self.ndir), |o| {
+            self.values_into(Some(strategy), params, o)
+        })
+    }
+
+    /// [`Self::evaluate_into`] by `strategy`, or by the one chosen for this spline.
+    fn values_into<T: Slot>(
+        &self,
+        strategy: Option<Strategy>,
+        params: &[f64],
+        out: &mut [T],
+    ) -> Result<()> {
         self.check_params(params)?;
         self.check_out(out, params.len() / self.ndir * self.dim)?;
-        self.scattered(
-            params,
-            &DerivSet::value(self.is_rational()),
-            "evaluate",
-            out,
-        )
+        let set = DerivSet::value(self.is_rational());
+        let strategy = self.strategy(strategy, &set)?;
+        self.scattered(params, &set, strategy, "evaluate", out)
+    }
+
+    /// The strategy `forced` (which must serve this spline), or the one
+    /// [`Strategy::choose`] gives for `set`.
+    fn strategy(&self, forced: Option<Strategy>, set: &DerivSet) -> Result<Strategy> {
+        match forced {
+            None => Ok(Strategy::choose(self, set.request)),
+            Some(k) if k.serves(self) => Ok(k),
+            Some(k) => Err(Error::Invalid {
+                param: "strategy".into(),
+                message: format!(
+                    "{k:?} does not serve degrees {:?} and stride {}",
+                    &self.degrees()[..self.ndir],
+                    self.stride
+                ),
+            }),
+        }
     }
 
     /// The mixed partial derivative `d^(a+b+c) r / du^a dv^b dw^c` at each row of
@@ -171,12 +209,9 @@ impl TensorSpline {
             out.iter_mut().for_each(|o| o.set(0.0));
             return Ok(());
         }
-        self.scattered(
-            params,
-            &DerivSet::derivative(m, self.degrees(), self.is_rational()),
-            "derivative",
-            out,
-        )
+        let set = DerivSet::derivative(m, self.degrees(), self.is_rational());
+        let strategy = Strategy::choose(self, set.request);
+        self.scattered(params, &set, strategy, "derivative", out)
     }
 
     /// The degree of each of the three (padded) directions.
@@ -204,14 +239,32 @@ impl TensorSpline {
     /// # Errors
     /// A bad parameter or an `out` of the wrong length.
     pub fn jacobian_into<T: Slot>(&self, params: &[f64], out: &mut [T]) -> Result<()> {
+        self.jacobians_into(None, params, out)
+    }
+
+    /// [`Self::jacobian`] by the kernels of `strategy`, as [`Self::evaluate_with`].
+    ///
+    /// # Errors
+    /// A bad parameter, or a strategy that does not serve this spline.
+    #[doc(hidden)]
+    pub fn jacobian_with(&self, strategy: Strategy, params: &[f64]) -> Result<Vec<f64>> {
+        filled(self.dim * params.len(), |o| {
+            self.jacobians_into(Some(strategy), params, o)
+        })
+    }
+
+    /// [`Self::jacobian_into`] by `strategy`, or by the one chosen for this spline.
+    fn jacobians_into<T: Slot>(
+        &self,
+        strategy: Option<Strategy>,
+        params: &[f64],
+        out: &mut [T],
+    ) -> Result<()> {
         self.check_params(params)?;
         self.check_out(out, params.len() / self.ndir * self.dim * self.ndir)?;
-        self.scattered(
-            params,
-            &DerivSet::jacobian(self.ndir, self.is_rational()),
-            "jacobian",
-            out,
-        )
+        let set = DerivSet::jacobian(self.ndir, self.is_rational());
+        let strategy = self.strategy(strategy, &set)?;
+        self.scattered(params, &set, strategy, "jacobian", out)
     }
 
     /// Points (or one mixed derivative) on the tensor grid `grids[0] x grids[1] x ...`,

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use super::arith::{extend_combination, fma};
 use super::derivs::DerivSet;
 use super::output::copy_checked;
+use super::strategy::Finish;
 use super::{Direction, Slot, TensorSpline, GRID_WORK, PARAM_NAMES};
 use crate::basis::{ders_basis_funs, BasisScratch};
 use crate::error::{Error, Result};
@@ -68,8 +69,8 @@ impl TensorSpline {
         let [p, r] = [self.dirs[0].degree, self.dirs[2].degree];
         let nset = set.indices.len();
         // A single multi-index with a single output (a value, or one derivative of a
-        // polynomial spline) needs no quotient-rule table: contract and divide in place.
-        let fused = nset == 1 && set.outputs.len() == 1 && c <= 4;
+        // polynomial spline) needs no quotient-rule table: contract and project in place.
+        let fused = Finish::choose(set, c) == Finish::Project;
         let hom_len = if fused { 0 } else { nset * mv * mw * c };
         let bad = out
             .par_chunks_mut(mv * mw * per_point)
@@ -96,8 +97,10 @@ impl TensorSpline {
                         // w: hom[mi, b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]
                         if fused {
                             // one multi-index, one output: contract and finish straight into `o`
-                            return grid_w(c, t2, &mats[2], m[2], mv, n3, r, rational, out)
-                                .map(|k| (a, k));
+                            return grid_w_projected(
+                                c, t2, &mats[2], m[2], mv, n3, r, rational, out,
+                            )
+                            .map(|k| (a, k));
                         }
                         let hom = &mut hom[mi * mv * mw * c..(mi + 1) * mv * mw * c];
                         grid_w_hom(c, t2, &mats[2], m[2], mv, n3, hom);
@@ -235,7 +238,7 @@ impl BasisMatrix {
 /// by its weight when rational) written to `o`. Returns the index of the first
 /// point that is not finite.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn grid_w<T: Slot>(
+pub(super) fn grid_w_projected<T: Slot>(
     c: usize,
     t2: &[f64],
     bw: &BasisMatrix,
@@ -246,12 +249,12 @@ pub(super) fn grid_w<T: Slot>(
     rational: bool,
     o: &mut [T],
 ) -> Option<usize> {
-    grid_w_on(simd::isa(), c, t2, bw, order, mv, n3, r, rational, o)
+    grid_w_projected_on(simd::isa(), c, t2, bw, order, mv, n3, r, rational, o)
 }
 
-/// [`grid_w`] on the instruction set `isa`.
+/// [`grid_w_projected`] on the instruction set `isa`.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn grid_w_on<T: Slot>(
+pub(super) fn grid_w_projected_on<T: Slot>(
     isa: Isa,
     c: usize,
     t2: &[f64],

@@ -1,14 +1,17 @@
-//! Heap-scratch kernels: any degree and stride, the basis (A2.2 or A2.3)
-//! into per-thread work space, then the contraction and the quotient rule.
+//! The heap-recurrence kernels ([`super::Strategy::HeapRecurrence`]): any
+//! degree, stride and derivative; the basis (A2.2 or A2.3) into per-thread
+//! work space, the contraction (the stride a constant up to
+//! [`super::MAX_FIXED_STRIDE`]), then the [`super::strategy::Finish`].
 
 use super::derivs::DerivSet;
 use super::TensorSpline;
 use crate::basis::{ders_basis_funs, BasisScratch};
 
 impl TensorSpline {
-    /// Rows of points with a single multi-index and output, stride `C`.
+    /// Rows of points with a single multi-index and output, stride `C`
+    /// ([`super::strategy::Finish::Project`]).
     #[inline(always)]
-    pub(super) fn direct_rows<const C: usize>(
+    pub(super) fn heap_projected<const C: usize>(
         &self,
         p: &[f64],
         set: &DerivSet,
@@ -33,9 +36,10 @@ impl TensorSpline {
         }
     }
 
-    /// Rows of points in general: the quotient-rule table of `set`.
+    /// Rows of points in general: the quotient rule over `set`
+    /// ([`super::strategy::Finish::QuotientRule`]).
     #[inline(always)]
-    pub(super) fn general_rows(
+    pub(super) fn heap_quotient(
         &self,
         p: &[f64],
         set: &DerivSet,

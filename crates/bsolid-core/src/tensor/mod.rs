@@ -24,10 +24,12 @@ mod output;
 mod power_form;
 mod scattered;
 mod stack;
+mod strategy;
 
 pub(crate) use arith::{extend_combination, fma};
 pub use direction::Direction;
 pub use output::Slot;
+pub use strategy::Strategy;
 
 use crate::error::Result;
 
@@ -48,8 +50,31 @@ const BLOCK: usize = 64 * CHUNK;
 /// values measured 5-10 % slower), while a slow grid (a high-order rational
 /// derivative of a high degree) is asked about interrupts every few seconds.
 const GRID_WORK: usize = 1 << 26;
-/// Degrees below this use the stack-only value kernel.
-const MAXP: usize = 9;
+
+// The limits of the kernels, each defined here once: [`Strategy::choose`]
+// reads them, and the kernels size their fixed arrays by them.
+
+/// The highest degree, in every direction, of the power-form kernels
+/// ([`Strategy::PowerForm`]): `degree + 1 <= 4` basis functions per
+/// direction are one `[f64; 4]` SIMD vector, evaluated by Horner in
+/// `degree` fused multiply-adds. Degree 3 is also where the power form's
+/// coefficients in the span's scale are bounded by a small constant (48,
+/// Markov's inequality), so no span length can make them overflow.
+pub(crate) const POWER_FORM_MAX_DEGREE: usize = 3;
+
+/// The highest degree, in every direction, of the stack-array kernels
+/// ([`Strategy::StackRecurrence`]) and of the stack arrays of
+/// [`crate::basis::basis_funs_inv`]: `degree + 1` basis values (and first
+/// derivatives) per direction in fixed arrays of `STACK_MAX_DEGREE + 1`
+/// values. Above it the heap kernels serve, whose cost is then the
+/// contraction over `(degree + 1)^3` control points, not the scratch.
+pub(crate) const STACK_MAX_DEGREE: usize = 8;
+
+/// The largest stride (`dim`, or `dim + 1` when rational) with kernels
+/// compiled for it: 1 to 4, the last a rational 3-D net, whose control point
+/// `(w x, w y, w z, w)` is one AVX2 register. Larger strides take the heap
+/// kernels with the stride at run time.
+pub(crate) const MAX_FIXED_STRIDE: usize = 4;
 
 /// Everything needed to build a spline, as it comes from a user.
 ///

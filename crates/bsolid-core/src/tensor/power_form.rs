@@ -1,8 +1,9 @@
-//! The hot loops of point evaluation, written so that the compiler can keep
-//! everything in registers.
+//! The power-form kernels ([`super::Strategy::PowerForm`]): scattered values
+//! and Jacobians of degrees up to [`POWER_FORM_MAX_DEGREE`], written so that
+//! the compiler can keep everything in registers.
 //!
-//! The general kernels of [`super::heap`] and [`super::stack`] take every loop bound at run time. Here
-//! the two bounds that matter are compile-time constants, chosen at run time
+//! The stack kernels make the stride a constant and the heap kernels take
+//! every loop bound at run time. Here the two bounds that matter are compile-time constants, chosen at run time
 //! by one `match` per call (not per point):
 //!
 //! - `C`, the stride of the homogeneous net (`dim`, or `dim + 1` when
@@ -16,7 +17,7 @@
 //! of the whole batch (for degrees 2 and 3 from the [`PowerForm`] of the span,
 //! one Horner pass on a SIMD vector; degree 1 by its one-step recurrence),
 //! then the contractions, whose `(p+1) (q+1)` rows and net offsets are one
-//! flat loop. Degrees of [`MAXK`] and above use the general kernels.
+//! flat loop. Degrees above [`POWER_FORM_MAX_DEGREE`] use the stack or heap kernels.
 //! Products are accumulated with fused multiply-adds where the CPU has them.
 //!
 //! Outputs are written once, through [`Slot`], also into memory that need not
@@ -25,24 +26,25 @@
 //! non-finite result is noticed as it is written, never by reading back.
 
 use super::arith::fma;
-use super::{Slot, TensorSpline};
+use super::{Slot, TensorSpline, POWER_FORM_MAX_DEGREE};
 use crate::basis::{basis_funs_fixed, ders_basis_funs, BasisScratch};
 use crate::simd::{self, Isa, Kernel};
 
-/// Basis functions per direction handled here: degrees up to `MAXK - 1`.
-pub(super) const MAXK: usize = 4;
+/// Basis functions per direction in the power form, one SIMD vector:
+/// degrees up to [`POWER_FORM_MAX_DEGREE`].
+pub(super) const WIDTH: usize = POWER_FORM_MAX_DEGREE + 1;
 
 /// The non-zero basis functions of every span of a direction of degree
-/// below [`MAXK`], in power form in the span's own scale: for span `s` of
+/// at most [`POWER_FORM_MAX_DEGREE`], in power form in the span's own scale: for span `s` of
 /// length `h` and end `e` (0: about `knots[s]`, 1: about `knots[s + 1]`),
 /// `coef[m][i]` is the coefficient of `y^m` in `N_{s-p+i}(knots[s + e] + h y)`,
-/// zero-padded to `MAXK x MAXK` (the Taylor coefficients `h^m N^(m) / m!` at
+/// zero-padded to `WIDTH x WIDTH` (the Taylor coefficients `h^m N^(m) / m!` at
 /// that end, from Piegl & Tiller A2.3).
 ///
 /// A point uses the expansion about the nearer end of its span, so `|y|` is
 /// at most 1/2 and, at a knot, `y = 0` and the values are exactly those of
 /// the recurrence there (a clamped end interpolates exactly). Evaluating all
-/// `MAXK` functions is then `MAXK - 1` fused multiply-adds of one SIMD vector
+/// `WIDTH` functions is then `WIDTH - 1` fused multiply-adds of one SIMD vector
 /// (Horner), with no division and no data-dependent branch, instead of the
 /// `O(p^2)` recurrence.
 ///
@@ -53,7 +55,7 @@ pub(super) const MAXK: usize = 4;
 /// `(k - knots[s + e]) / h`. A span shorter than 2^-1000 or longer than
 /// 2^1000 (where `1 / h` would lose bits), or coefficients that come out
 /// beyond that bound or not finite, make the whole direction [`ok`](Self::ok)
-/// false, and such a spline takes the general kernels.
+/// false, and such a spline takes the stack or heap kernels.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub(crate) struct PowerForm {
     coef: Vec<f64>,
@@ -67,18 +69,19 @@ pub(crate) struct PowerForm {
 /// Spans whose power form is used: `2^-1000 <= h <= 2^1000`.
 const H_MIN: f64 = 9.332636185032189e-302; // 2^-1000
 const H_MAX: f64 = 1.0715086071862673e301; // 2^1000
-/// Bound on the power-form coefficients of a basis function of degree <= 3 in
+/// Bound on the power-form coefficients of a basis function of degree at
+/// most [`POWER_FORM_MAX_DEGREE`] in
 /// its span's scale (48 in exact arithmetic), with room for rounding.
 const COEF_MAX: f64 = 64.0;
 
 impl PowerForm {
-    /// The table for `n` control points of degree `p` (empty for `p >= MAXK`).
+    /// The table for `n` control points of degree `p` (empty above [`POWER_FORM_MAX_DEGREE`]).
     pub(super) fn new(knots: &[f64], n: usize, p: usize) -> Self {
-        if p >= MAXK {
+        if p > POWER_FORM_MAX_DEGREE {
             return Self::default();
         }
         let spans = n - p;
-        let mut coef = vec![0.0; spans * 2 * MAXK * MAXK];
+        let mut coef = vec![0.0; spans * 2 * WIDTH * WIDTH];
         let mut origin = vec![0.0; spans * 2];
         let mut mid = vec![f64::INFINITY; spans];
         let mut inv_h = vec![0.0; spans];
@@ -101,7 +104,7 @@ impl PowerForm {
             inv_h[k] = 1.0 / h;
             for (e, t0) in [a, b].into_iter().enumerate() {
                 origin[2 * k + e] = t0;
-                let c = &mut coef[(2 * k + e) * MAXK * MAXK..(2 * k + e + 1) * MAXK * MAXK];
+                let c = &mut coef[(2 * k + e) * WIDTH * WIDTH..(2 * k + e + 1) * WIDTH * WIDTH];
                 // values at the end from the knots as given (exactly the
                 // recurrence's), the derivatives in the span's scale
                 ders_basis_funs(knots, span, p, t0, 0, &mut scratch, &mut ders);
@@ -116,13 +119,13 @@ impl PowerForm {
                     for i in 0..=p {
                         let v = ders[m * (p + 1) + i] / factorial;
                         ok &= v.abs() <= COEF_MAX; // false for NaN too
-                        c[m * MAXK + i] = v;
+                        c[m * WIDTH + i] = v;
                     }
                 }
             }
         }
         if !ok {
-            // the general kernels serve this direction: keep no partial table
+            // the stack or heap kernels serve this direction: keep no partial table
             return Self::default();
         }
         Self {
@@ -134,18 +137,18 @@ impl PowerForm {
         }
     }
 
-    /// The `MAXK` basis values (zeros after the `p + 1` non-zero ones) of
+    /// The `WIDTH` basis values (zeros after the `p + 1` non-zero ones) of
     /// span `k` (counted from the first, `span - p`) at `t`.
     #[inline(always)]
-    fn eval<const F: bool>(&self, k: usize, t: f64) -> [f64; MAXK] {
+    fn eval<const F: bool>(&self, k: usize, t: f64) -> [f64; WIDTH] {
         let e = 2 * k + usize::from(t > self.mid[k]);
         let y = (t - self.origin[e]) * self.inv_h[k];
-        let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
-        let mut b = [0.0; MAXK];
-        b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
-        for m in (0..MAXK - 1).rev() {
-            for i in 0..MAXK {
-                b[i] = fma::<F>(b[i], y, c[m * MAXK + i]);
+        let c = &self.coef[e * WIDTH * WIDTH..(e + 1) * WIDTH * WIDTH];
+        let mut b = [0.0; WIDTH];
+        b.copy_from_slice(&c[(WIDTH - 1) * WIDTH..]);
+        for m in (0..WIDTH - 1).rev() {
+            for i in 0..WIDTH {
+                b[i] = fma::<F>(b[i], y, c[m * WIDTH + i]);
             }
         }
         b
@@ -155,18 +158,18 @@ impl PowerForm {
 impl PowerForm {
     /// [`Self::eval`] and the first derivatives, from the same Horner pass.
     #[inline(always)]
-    fn eval_d<const F: bool>(&self, k: usize, t: f64) -> ([f64; MAXK], [f64; MAXK]) {
+    fn eval_d<const F: bool>(&self, k: usize, t: f64) -> ([f64; WIDTH], [f64; WIDTH]) {
         let e = 2 * k + usize::from(t > self.mid[k]);
         let inv_h = self.inv_h[k];
         let y = (t - self.origin[e]) * inv_h;
-        let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
-        let mut b = [0.0; MAXK];
-        b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
-        let mut d = [0.0; MAXK];
-        for m in (0..MAXK - 1).rev() {
-            for i in 0..MAXK {
+        let c = &self.coef[e * WIDTH * WIDTH..(e + 1) * WIDTH * WIDTH];
+        let mut b = [0.0; WIDTH];
+        b.copy_from_slice(&c[(WIDTH - 1) * WIDTH..]);
+        let mut d = [0.0; WIDTH];
+        for m in (0..WIDTH - 1).rev() {
+            for i in 0..WIDTH {
                 d[i] = fma::<F>(d[i], y, b[i]);
-                b[i] = fma::<F>(b[i], y, c[m * MAXK + i]);
+                b[i] = fma::<F>(b[i], y, c[m * WIDTH + i]);
             }
         }
         for di in &mut d {
@@ -176,17 +179,9 @@ impl PowerForm {
     }
 }
 
-/// Whether [`value_rows`] serves this spline.
-pub(super) fn fits(s: &TensorSpline) -> bool {
-    s.stride <= 4
-        && s.dirs
-            .iter()
-            .all(|d| d.degree == 0 || (d.degree < MAXK && d.poly.ok))
-}
-
 /// Runs the [`Kernel`] `$kernel::<C, KW, T>(s, p, o)` on the instruction
 /// set `$isa`, with the stride `C` and the w-width `KW` of the spline `s` as
-/// constants (a spline that [`fits`]).
+/// constants (a spline that [`super::Strategy::PowerForm`] serves).
 macro_rules! by_stride_and_width {
     ($isa:expr, $kernel:ident, $s:expr, $p:expr, $o:expr) => {{
         macro_rules! width {
@@ -209,38 +204,55 @@ macro_rules! by_stride_and_width {
 }
 
 /// Points at the parameter rows `p` into `o` (`dim` values per row), for a
-/// spline that [`fits`]. Returns the first row whose result is not finite.
-pub(super) fn value_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    value_rows_on(simd::isa(), s, p, o)
+/// spline that [`super::Strategy::PowerForm`] serves. Returns the first row whose result is not finite.
+pub(super) fn power_form_values<T: Slot>(
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    power_form_values_on(simd::isa(), s, p, o)
 }
 
-/// [`value_rows`] on the instruction set `isa`.
-fn value_rows_on<T: Slot>(isa: Isa, s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    by_stride_and_width!(isa, Values, s, p, o)
+/// [`power_form_values`] on the instruction set `isa`.
+fn power_form_values_on<T: Slot>(
+    isa: Isa,
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    by_stride_and_width!(isa, PowerFormValues, s, p, o)
 }
 
-/// The arguments of [`rows_ck`], as a [`Kernel`].
-struct Values<'a, const C: usize, const KW: usize, T>(&'a TensorSpline, &'a [f64], &'a mut [T]);
+/// The arguments of [`power_form_values_ck`], as a [`Kernel`].
+struct PowerFormValues<'a, const C: usize, const KW: usize, T>(
+    &'a TensorSpline,
+    &'a [f64],
+    &'a mut [T],
+);
 
-impl<const C: usize, const KW: usize, T: Slot> Kernel for Values<'_, C, KW, T> {
+impl<const C: usize, const KW: usize, T: Slot> Kernel for PowerFormValues<'_, C, KW, T> {
     type Output = Option<usize>;
     const USE_AVX512: bool = true;
     #[inline(always)]
     fn run<const F: bool>(self) -> Option<usize> {
-        rows_ck::<F, C, KW, T>(self.0, self.1, self.2)
+        power_form_values_ck::<F, C, KW, T>(self.0, self.1, self.2)
     }
 }
 
-/// The arguments of [`jac_ck`], as a [`Kernel`].
-struct Jacobians<'a, const C: usize, const KW: usize, T>(&'a TensorSpline, &'a [f64], &'a mut [T]);
+/// The arguments of [`power_form_jacobians_ck`], as a [`Kernel`].
+struct PowerFormJacobians<'a, const C: usize, const KW: usize, T>(
+    &'a TensorSpline,
+    &'a [f64],
+    &'a mut [T],
+);
 
-impl<const C: usize, const KW: usize, T: Slot> Kernel for Jacobians<'_, C, KW, T> {
+impl<const C: usize, const KW: usize, T: Slot> Kernel for PowerFormJacobians<'_, C, KW, T> {
     type Output = Option<usize>;
     // 32 registers hold the value and derivative accumulators: 20 % faster
     const USE_AVX512: bool = true;
     #[inline(always)]
     fn run<const F: bool>(self) -> Option<usize> {
-        jac_ck::<F, C, KW, T>(self.0, self.1, self.2)
+        power_form_jacobians_ck::<F, C, KW, T>(self.0, self.1, self.2)
     }
 }
 
@@ -252,7 +264,7 @@ struct Layout {
     sv: usize,
     ku: usize,
     kv: usize,
-    offs: [usize; MAXK * MAXK],
+    offs: [usize; WIDTH * WIDTH],
     nij: usize,
     /// Values from the first touched control point to the end of the last w-run.
     last: usize,
@@ -263,7 +275,7 @@ impl Layout {
         let [du, dv, dw] = &s.dirs;
         let (su, sv) = (dv.n_net() * dw.n_net() * C, dw.n_net() * C);
         let (ku, kv) = (du.degree + 1, dv.degree + 1);
-        let mut offs = [0usize; MAXK * MAXK];
+        let mut offs = [0usize; WIDTH * WIDTH];
         for i in 0..ku {
             for j in 0..kv {
                 offs[i * kv + j] = i * su + j * sv;
@@ -283,7 +295,7 @@ impl Layout {
 }
 
 #[inline(always)]
-fn rows_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
+fn power_form_values_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     s: &TensorSpline,
     p: &[f64],
     o: &mut [T],
@@ -368,22 +380,31 @@ fn rows_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
 }
 
 /// Jacobians at the parameter rows `p` into `o` (`dim * ndir` values per
-/// row, `J[x][d] = d x / d u_d` row-major), for a spline that [`fits`].
+/// row, `J[x][d] = d x / d u_d` row-major), for a spline that [`super::Strategy::PowerForm`] serves.
 /// Returns the first row whose result is not finite.
-pub(super) fn jacobian_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    jacobian_rows_on(simd::isa(), s, p, o)
+pub(super) fn power_form_jacobians<T: Slot>(
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    power_form_jacobians_on(simd::isa(), s, p, o)
 }
 
-/// [`jacobian_rows`] on the instruction set `isa`.
-fn jacobian_rows_on<T: Slot>(isa: Isa, s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    by_stride_and_width!(isa, Jacobians, s, p, o)
+/// [`power_form_jacobians`] on the instruction set `isa`.
+fn power_form_jacobians_on<T: Slot>(
+    isa: Isa,
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    by_stride_and_width!(isa, PowerFormJacobians, s, p, o)
 }
 
 /// The Jacobian kernel: values and first derivatives of the homogeneous map
 /// in one pass over the touched control points (each w-run is contracted
 /// with the w values and the w derivatives), then the quotient rule.
 #[inline(always)]
-fn jac_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
+fn power_form_jacobians_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     s: &TensorSpline,
     p: &[f64],
     o: &mut [T],
@@ -406,7 +427,7 @@ fn jac_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     let mut bases = [0usize; BATCH];
     // values and derivatives per direction and point (padded directions: 1 and 0)
     let mut nb = [[[1.0, 0.0, 0.0, 0.0]; BATCH]; 3];
-    let mut db = [[[0.0; MAXK]; BATCH]; 3];
+    let mut db = [[[0.0; WIDTH]; BATCH]; 3];
     for (bi, (pb, ob)) in p
         .chunks(BATCH * nd)
         .zip(o.chunks_mut(BATCH * per))
@@ -475,7 +496,7 @@ fn jac_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     None
 }
 
-/// Points per batch of [`rows_ck`].
+/// Points per batch of [`power_form_values_ck`].
 const BATCH: usize = 32;
 
 /// The contractions of one batch: point `q` has its first touched control
@@ -486,7 +507,7 @@ const BATCH: usize = 32;
 fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
     net: &[f64],
     bases: &[usize],
-    nb: &[[[f64; MAXK]; BATCH]; 3],
+    nb: &[[[f64; WIDTH]; BATCH]; 3],
     offs: &[usize],
     last: usize,
     ku: usize,
@@ -500,7 +521,7 @@ fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
         let (nu, nv) = (&nb[0][row], &nb[1][row]);
         let mut nw = [0.0; KW];
         nw.copy_from_slice(&nb[2][row][..KW]);
-        let mut nuv = [0.0; MAXK * MAXK];
+        let mut nuv = [0.0; WIDTH * WIDTH];
         for i in 0..ku {
             for j in 0..kv {
                 nuv[i * kv + j] = nu[i] * nv[j];
@@ -564,7 +585,7 @@ fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::grid::{grid_w_on, BasisMatrix, UvStage, WHomStage};
+    use super::super::grid::{grid_w_projected_on, BasisMatrix, UvStage, WHomStage};
     use super::*;
     use crate::knots::{find_span, validate};
     use crate::tensor::test_support::{gapped_knots, wavy_solid};
@@ -704,9 +725,9 @@ mod tests {
         let mut differ = 0;
         for ndir in 1..=3 {
             for (dim, rational) in [(1, false), (2, true), (3, false), (3, true)] {
-                for degree in 0..MAXK {
+                for degree in 0..WIDTH {
                     let s = uneven(ndir, dim, degree, rational);
-                    assert!(fits(&s));
+                    assert!(super::super::Strategy::PowerForm.serves(&s));
                     let (lo, hi) = s.dirs[0].domain();
                     let rows: Vec<f64> = (0..300 * ndir)
                         .map(|i| lo + (hi - lo) * (f64::from(i as u32) * 0.618_034).fract())
@@ -715,12 +736,12 @@ mod tests {
                         format!("ndir {ndir}, dim {dim}, degree {degree}, rational {rational}");
                     differ += usize::from(on_each_isa(&format!("values, {case}"), |isa| {
                         let mut o = vec![0.0; 300 * dim];
-                        assert_eq!(value_rows_on(isa, &s, &rows, &mut o), None);
+                        assert_eq!(power_form_values_on(isa, &s, &rows, &mut o), None);
                         o
                     }));
                     differ += usize::from(on_each_isa(&format!("jacobians, {case}"), |isa| {
                         let mut o = vec![0.0; 300 * dim * ndir];
-                        assert_eq!(jacobian_rows_on(isa, &s, &rows, &mut o), None);
+                        assert_eq!(power_form_jacobians_on(isa, &s, &rows, &mut o), None);
                         o
                     }));
                     if ndir < 3 {
@@ -764,7 +785,7 @@ mod tests {
                             let what = format!("w stage at u[{a}], deriv {m:?}, {case}");
                             differ += usize::from(on_each_isa(&what, |isa| {
                                 let mut o = vec![0.0; 23 * 23 * dim];
-                                let r = grid_w_on(
+                                let r = grid_w_projected_on(
                                     isa, c, &t2, &mats[2], m[2], 23, n3, degree, rational, &mut o,
                                 );
                                 assert_eq!(r, None);
@@ -804,7 +825,7 @@ mod tests {
         /// a few ulps inside spans, exactly at every knot, and zeros after
         /// the `p + 1` non-zero values; for knots with repeats and unequal spans.
         #[test]
-        fn power_form_equals_the_recurrence(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..MAXK, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
+        fn power_form_equals_the_recurrence(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..WIDTH, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
             let knots = gapped_knots(&gaps, p, 0.37, 1.0);
             let n = knots.len() - p - 1;
             prop_assume!(n > p && validate("", &knots, n, p).is_ok());
@@ -823,7 +844,7 @@ mod tests {
                 let exact = at_knots.contains(&t);
                 // both copies of the kernels (with and without fused multiply-adds)
                 for got in [d.poly.eval::<false>(k, t), d.poly.eval::<true>(k, t)] {
-                    for i in 0..MAXK {
+                    for i in 0..WIDTH {
                         let w = if i <= p { want[i] } else { 0.0 };
                         if exact || i > p {
                             prop_assert_eq!(got[i].to_bits(), w.to_bits(), "t = {} (a knot), i = {}", t, i);

@@ -1,18 +1,22 @@
 //! Scattered points: blocks (the interrupt hook between them), parallel
-//! chunks, and the kernel chosen for the chunks.
+//! chunks, and the kernels of the call's [`Strategy`] run on each chunk.
 
 use rayon::prelude::*;
 
-use super::derivs::DerivSet;
+use super::derivs::{DerivSet, Request};
 use super::heap::PointScratch;
 use super::output::copy_checked;
-use super::power_form;
-use super::{Slot, TensorSpline, BLOCK, CHUNK, MAXP};
+use super::power_form::{power_form_jacobians, power_form_values};
+use super::strategy::{Finish, Strategy};
+use super::{Slot, TensorSpline, BLOCK, CHUNK};
 use crate::error::{Error, Result};
 use crate::simd::{self, Kernel};
 
 impl TensorSpline {
-    /// Scattered evaluation of the outputs of `set` at every parameter row, into `out`.
+    /// Scattered evaluation of the outputs of `set` at every parameter row,
+    /// into `out`, by the kernels of `strategy` (which must serve this spline,
+    /// see [`Strategy::serves`]; derivatives other than the Jacobian only
+    /// [`Strategy::HeapRecurrence`]).
     ///
     /// Each chunk checks its own output while it is in cache; a non-finite
     /// value (possible only for extreme but valid input) is an error, never a
@@ -25,6 +29,7 @@ impl TensorSpline {
         &self,
         params: &[f64],
         set: &DerivSet,
+        strategy: Strategy,
         what: &'static str,
         out: &mut [T],
     ) -> Result<()> {
@@ -38,7 +43,7 @@ impl TensorSpline {
             if b > 0 {
                 crate::limits::check_interrupt()?;
             }
-            if let Some(row) = self.scattered_block(p, set, o) {
+            if let Some(row) = self.scattered_block(p, set, strategy, o) {
                 return Err(Error::Overflow {
                     what,
                     at: format!("params[{}]", b * BLOCK + row),
@@ -53,6 +58,7 @@ impl TensorSpline {
         &self,
         params: &[f64],
         set: &DerivSet,
+        strategy: Strategy,
         out: &mut [T],
     ) -> Option<usize> {
         let nd = self.ndir;
@@ -61,47 +67,38 @@ impl TensorSpline {
         if npts == 0 {
             return None;
         }
-        // one multi-index with one output needs no quotient-rule table:
-        // a fixed-size path without per-point copies of runtime length
-        let direct = set.indices.len() == 1
-            && set.outputs.len() == 1
-            && (!self.is_rational() || set.indices[0] == [0, 0, 0]);
-        let value = set.indices.len() == 1 && set.indices[0] == [0, 0, 0];
-        let fixed = value && power_form::fits(self);
-        let fixed_jac = set.component_major && power_form::fits(self);
-        let value = value && self.dirs.iter().all(|d| d.degree < MAXP);
-        let jac =
-            set.component_major && self.stride <= 4 && self.dirs.iter().all(|d| d.degree < MAXP);
+        let finish = Finish::choose(set, self.stride);
         let bad = out
             .par_chunks_mut(CHUNK * per_point)
             .zip(params.par_chunks(CHUNK * nd))
             .enumerate()
             .map_init(
-                // the general kernels' scratch, made only where they run
+                // the heap kernels' scratch and the buffer of the stack and
+                // heap kernels, made only where they run
                 || (None, Vec::new()),
                 |(scratch, buf), (chunk, (out, p))| {
-                    if fixed {
-                        return power_form::value_rows(self, p, out).map(|k| chunk * CHUNK + k);
-                    }
-                    if fixed_jac {
-                        return power_form::jacobian_rows(self, p, out).map(|k| chunk * CHUNK + k);
-                    }
-                    let s = scratch.get_or_insert_with(|| PointScratch::new(self, set));
-                    // the general kernels write a buffer in cache, copied out once
-                    buf.resize(out.len(), 0.0);
-                    let o = &mut buf[..];
-                    simd::dispatch(GeneralRows {
-                        spline: self,
-                        p,
-                        set,
-                        s,
-                        o: &mut *o,
-                        per_point,
-                        jac,
-                        value,
-                        direct,
-                    });
-                    copy_checked(o, out, per_point).map(|k| chunk * CHUNK + k)
+                    let bad = match (strategy, set.request) {
+                        // the power-form kernels write `out` directly
+                        (Strategy::PowerForm, Request::Values) => power_form_values(self, p, out),
+                        (Strategy::PowerForm, _) => power_form_jacobians(self, p, out),
+                        // the others write a buffer in cache, copied out once
+                        _ => {
+                            buf.resize(out.len(), 0.0);
+                            let o = &mut buf[..];
+                            simd::dispatch(BufferedRows {
+                                spline: self,
+                                p,
+                                set,
+                                scratch,
+                                o: &mut *o,
+                                per_point,
+                                strategy,
+                                finish,
+                            });
+                            copy_checked(o, out, per_point)
+                        }
+                    };
+                    bad.map(|k| chunk * CHUNK + k)
                 },
             )
             .flatten()
@@ -121,68 +118,67 @@ impl TensorSpline {
     }
 }
 
-/// The general scattered kernels on one chunk of points (values, Jacobians
-/// and derivatives of every degree; see [`TensorSpline::scattered_block`]),
-/// as a [`Kernel`]: compiled for each instruction set, with the row
-/// functions inlined.
-pub(super) struct GeneralRows<'a> {
+/// The stack- and heap-recurrence kernels on one chunk of points, into a
+/// buffer (see [`TensorSpline::scattered_block`]), as a [`Kernel`]: compiled
+/// for each instruction set, with the row functions inlined. The stride is
+/// made a constant here, by one `match` per chunk.
+pub(super) struct BufferedRows<'a> {
     spline: &'a TensorSpline,
     p: &'a [f64],
     set: &'a DerivSet,
-    s: &'a mut PointScratch,
+    /// The heap kernels' work space, made on first use by a thread.
+    scratch: &'a mut Option<PointScratch>,
     o: &'a mut [f64],
     per_point: usize,
-    jac: bool,
-    value: bool,
-    direct: bool,
+    strategy: Strategy,
+    finish: Finish,
 }
 
-impl Kernel for GeneralRows<'_> {
+impl Kernel for BufferedRows<'_> {
     type Output = ();
     #[inline(always)]
     fn run<const F: bool>(self) {
-        let GeneralRows {
+        let BufferedRows {
             spline,
             p,
             set,
-            s,
+            scratch,
             o,
             per_point,
-            jac,
-            value,
-            direct,
+            strategy,
+            finish,
         } = self;
-        if jac {
-            match spline.stride {
-                1 => spline.jacobian_rows::<1>(p, o),
-                2 => spline.jacobian_rows::<2>(p, o),
-                3 => spline.jacobian_rows::<3>(p, o),
-                _ => spline.jacobian_rows::<4>(p, o),
+        let rational = spline.is_rational();
+        match (strategy, set.request) {
+            (Strategy::StackRecurrence, Request::Values) => match (spline.stride, rational) {
+                (1, _) => spline.stack_values::<1>(p, o, false),
+                (2, false) => spline.stack_values::<2>(p, o, false),
+                (3, false) => spline.stack_values::<3>(p, o, false),
+                (4, false) => spline.stack_values::<4>(p, o, false),
+                (2, true) => spline.stack_values::<2>(p, o, true),
+                (3, true) => spline.stack_values::<3>(p, o, true),
+                _ => spline.stack_values::<4>(p, o, true),
+            },
+            (Strategy::StackRecurrence, _) => match spline.stride {
+                1 => spline.stack_jacobians::<1>(p, o),
+                2 => spline.stack_jacobians::<2>(p, o),
+                3 => spline.stack_jacobians::<3>(p, o),
+                _ => spline.stack_jacobians::<4>(p, o),
+            },
+            // the power form never comes here; the heap kernels serve the rest
+            _ => {
+                let s = scratch.get_or_insert_with(|| PointScratch::new(spline, set));
+                match (finish, spline.stride, rational) {
+                    (Finish::Project, 1, _) => spline.heap_projected::<1>(p, set, s, o, false),
+                    (Finish::Project, 2, false) => spline.heap_projected::<2>(p, set, s, o, false),
+                    (Finish::Project, 3, false) => spline.heap_projected::<3>(p, set, s, o, false),
+                    (Finish::Project, 4, false) => spline.heap_projected::<4>(p, set, s, o, false),
+                    (Finish::Project, 2, true) => spline.heap_projected::<2>(p, set, s, o, true),
+                    (Finish::Project, 3, true) => spline.heap_projected::<3>(p, set, s, o, true),
+                    (Finish::Project, 4, true) => spline.heap_projected::<4>(p, set, s, o, true),
+                    _ => spline.heap_quotient(p, set, s, o, per_point),
+                }
             }
-        } else if value && spline.stride <= 4 {
-            match (spline.stride, spline.is_rational()) {
-                (1, false) => spline.value_rows::<1>(p, o, false),
-                (2, false) => spline.value_rows::<2>(p, o, false),
-                (3, false) => spline.value_rows::<3>(p, o, false),
-                (4, false) => spline.value_rows::<4>(p, o, false),
-                (2, true) => spline.value_rows::<2>(p, o, true),
-                (3, true) => spline.value_rows::<3>(p, o, true),
-                (4, true) => spline.value_rows::<4>(p, o, true),
-                _ => spline.general_rows(p, set, s, o, per_point),
-            }
-        } else if direct && spline.stride <= 4 {
-            match (spline.stride, spline.is_rational()) {
-                (1, false) => spline.direct_rows::<1>(p, set, s, o, false),
-                (2, false) => spline.direct_rows::<2>(p, set, s, o, false),
-                (3, false) => spline.direct_rows::<3>(p, set, s, o, false),
-                (4, false) => spline.direct_rows::<4>(p, set, s, o, false),
-                (2, true) => spline.direct_rows::<2>(p, set, s, o, true),
-                (3, true) => spline.direct_rows::<3>(p, set, s, o, true),
-                (4, true) => spline.direct_rows::<4>(p, set, s, o, true),
-                _ => spline.general_rows(p, set, s, o, per_point),
-            }
-        } else {
-            spline.general_rows(p, set, s, o, per_point);
         }
     }
 }

@@ -1,13 +1,18 @@
 //! Stack-array kernels: the recurrence A2.2 (and its first derivatives) on
 //! fixed arrays, the contraction in registers with the stride a constant.
 
-use super::{TensorSpline, MAXP};
+use super::{TensorSpline, STACK_MAX_DEGREE};
+
+/// Basis values per direction in the stack arrays: degrees up to [`STACK_MAX_DEGREE`].
+const WIDTH: usize = STACK_MAX_DEGREE + 1;
 
 impl TensorSpline {
-    /// Rows of points: values only, every degree below `MAXP`. Stack arrays
-    /// for spans and basis values, the contraction in registers.
+    /// Rows of points ([`super::Strategy::StackRecurrence`]): values only,
+    /// every degree at most [`STACK_MAX_DEGREE`]. Stack arrays for spans and
+    /// basis values (A2.2 with the precomputed reciprocals), the contraction
+    /// in registers.
     #[inline(always)]
-    pub(super) fn value_rows<const C: usize>(&self, p: &[f64], o: &mut [f64], rational: bool) {
+    pub(super) fn stack_values<const C: usize>(&self, p: &[f64], o: &mut [f64], rational: bool) {
         let nd = self.ndir;
         let dim = self.dim;
         let deg = [
@@ -19,7 +24,7 @@ impl TensorSpline {
         let run = (deg[2] + 1) * C;
         for (t, dst) in p.chunks_exact(nd).zip(o.chunks_exact_mut(dim)) {
             let t3 = self.row3(t);
-            let mut nb = [[0.0f64; MAXP]; 3];
+            let mut nb = [[0.0f64; WIDTH]; 3];
             let mut first = [0usize; 3];
             for d in 0..3 {
                 if d >= nd {
@@ -71,11 +76,12 @@ impl TensorSpline {
         }
     }
 
-    /// Rows of Jacobians: values and first derivatives of every direction in
-    /// one pass over the touched control points (the rows of the net are read
+    /// Rows of Jacobians ([`super::Strategy::StackRecurrence`]): values and
+    /// first derivatives of every direction (Piegl & Tiller eq. 2.7 from the
+    /// same recurrence) in one pass over the touched control points (the rows of the net are read
     /// once, not once per derivative), then the quotient rule.
     #[inline(always)]
-    pub(super) fn jacobian_rows<const C: usize>(&self, p: &[f64], o: &mut [f64]) {
+    pub(super) fn stack_jacobians<const C: usize>(&self, p: &[f64], o: &mut [f64]) {
         let nd = self.ndir;
         let dim = self.dim;
         let rational = self.is_rational();
@@ -89,7 +95,7 @@ impl TensorSpline {
         for (t, dst) in p.chunks_exact(nd).zip(o.chunks_exact_mut(dim * nd)) {
             let t3 = self.row3(t);
             // basis values (row 0) and first derivatives (row 1) per direction
-            let mut nb = [[[0.0f64; MAXP]; 2]; 3];
+            let mut nb = [[[0.0f64; WIDTH]; 2]; 3];
             let mut first = [0usize; 3];
             for d in 0..3 {
                 if d >= nd {
@@ -174,7 +180,7 @@ mod tests {
             let (lo, hi) = d.domain();
             let t = lo + f * (hi - lo);
             let span = d.span(t);
-            let (mut v, mut dv) = ([0.0; MAXP], [0.0; MAXP]);
+            let (mut v, mut dv) = ([0.0; WIDTH], [0.0; WIDTH]);
             basis_and_derivative_fixed(&knots, span, p, t, d.inv_row(span), &mut v, &mut dv);
             let mut want = vec![0.0; 2 * (p + 1)];
             ders_basis_funs(&knots, span, p, t, 1, &mut BasisScratch::new(p), &mut want);
