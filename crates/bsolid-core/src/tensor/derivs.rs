@@ -1,6 +1,8 @@
 //! Derivative sets: the multi-indices a call needs, which are returned, and
 //! the quotient rule that turns homogeneous derivatives into rational ones.
 
+use super::project::project;
+
 /// What a call asks for, which decides its kernels (see [`super::Strategy::choose`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Request {
@@ -101,7 +103,7 @@ impl QuotientBox {
                         }
                     }
                     for x in 0..dim {
-                        res[k * dim + x] /= w0;
+                        res[k * dim + x] = project(res[k * dim + x], w0);
                     }
                 }
             }
@@ -236,7 +238,7 @@ impl DerivSet {
                     for &(li, ri, coef) in terms {
                         v -= coef * hom[li * c + dim] * res[ri * dim + x];
                     }
-                    res[mi * dim + x] = v / w0;
+                    res[mi * dim + x] = project(v, w0);
                 }
             }
         } else {

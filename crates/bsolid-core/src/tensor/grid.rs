@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use super::arith::{extend_combination, fma};
 use super::derivs::DerivSet;
 use super::output::copy_checked;
+use super::project::project;
 use super::strategy::Finish;
 use super::{Direction, Slot, TensorSpline, GRID_WORK, PARAM_NAMES};
 use crate::basis::{ders_basis_funs, BasisScratch};
@@ -309,13 +310,17 @@ impl<const C: usize, const KW: usize, const R: bool, T: Slot> Kernel for WStage<
     }
 }
 
-/// The point from its homogeneous sums: divided by the weight (last lane,
+/// The point from its homogeneous sums: projected by the weight (last lane,
 /// which becomes 1) when `R`, else as it is.
 #[inline(always)]
-pub(super) fn project<const C: usize, const R: bool>(acc: [f64; C]) -> [f64; C] {
+fn project_point<const C: usize, const R: bool>(acc: [f64; C]) -> [f64; C] {
     if R {
-        let inv = 1.0 / acc[C - 1];
-        acc.map(|a| a * inv)
+        let w = acc[C - 1];
+        let mut x = acc;
+        for a in &mut x {
+            *a = project(*a, w);
+        }
+        x
     } else {
         acc
     }
@@ -329,7 +334,7 @@ pub(super) fn w_point<const F: bool, const C: usize, const KW: usize, const R: b
     g: usize,
     width: usize,
 ) -> [f64; C] {
-    project::<C, R>(w_sum::<F, C, KW>(row, bw, g, width))
+    project_point::<C, R>(w_sum::<F, C, KW>(row, bw, g, width))
 }
 
 /// The rows of one derivative order of a [`BasisMatrix`] as plain slices and
@@ -415,24 +420,27 @@ pub(super) fn grid_w_ck<const F: bool, const C: usize, const KW: usize, const R:
     let dim = if R { C - 1 } else { C };
     let width = if KW == 0 { r + 1 } else { KW };
     let bw = WRows::new(bw, order);
+    // no closures here: a closure is compiled apart from the kernel's
+    // instruction set unless inlined, and its `mul_add` then becomes a
+    // library call (a 100^3 rational grid measured 10 x slower)
     for bi in 0..mv {
         let row = &t2[bi * n3 * C..(bi + 1) * n3 * C];
-        let point = |g: usize| w_point::<F, C, KW, R>(row, bw, g, width);
         let out_row = &mut o[bi * mw * dim..(bi + 1) * mw * dim];
         let mut check = [0.0; C];
-        let mut put = |v: [f64; C], dst: &mut [T]| {
+        for (g, dst) in out_row.chunks_exact_mut(dim).enumerate() {
+            let v = w_point::<F, C, KW, R>(row, bw, g, width);
             for c in 0..C {
                 check[c] = fma::<F>(v[c], 0.0, check[c]);
             }
             for x in 0..dim {
                 dst[x].set(v[x]);
             }
-        };
-        for (g, dst) in out_row.chunks_exact_mut(dim).enumerate() {
-            put(point(g), dst);
         }
         if check.iter().any(|&c| c != 0.0) {
-            let g = (0..mw).find(|&g| point(g)[..dim].iter().any(|v| !v.is_finite()));
+            let g = (0..mw).find(|&g| {
+                let v = w_point::<F, C, KW, R>(row, bw, g, width);
+                v[..dim].iter().any(|v| !v.is_finite())
+            });
             return Some(bi * mw + g.unwrap_or(0));
         }
     }

@@ -4,6 +4,7 @@
 //! [`super::MAX_FIXED_STRIDE`]), then the [`super::strategy::Finish`].
 
 use super::derivs::DerivSet;
+use super::project::project;
 use super::TensorSpline;
 use crate::basis::{ders_basis_funs, BasisScratch};
 
@@ -28,7 +29,7 @@ impl TensorSpline {
             if rational {
                 let w = acc[C - 1];
                 for x in 0..C - 1 {
-                    dst[x] = acc[x] / w;
+                    dst[x] = project(acc[x], w);
                 }
             } else {
                 dst[..C].copy_from_slice(&acc);

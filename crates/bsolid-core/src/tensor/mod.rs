@@ -22,6 +22,7 @@ mod grid;
 mod heap;
 mod output;
 mod power_form;
+mod project;
 mod scattered;
 mod stack;
 mod strategy;

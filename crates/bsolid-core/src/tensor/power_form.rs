@@ -26,6 +26,7 @@
 //! non-finite result is noticed as it is written, never by reading back.
 
 use super::arith::fma;
+use super::project::project;
 use super::{Slot, TensorSpline, POWER_FORM_MAX_DEGREE};
 use crate::basis::{basis_funs_fixed, ders_basis_funs, BasisScratch};
 use crate::simd::{self, Isa, Kernel};
@@ -480,7 +481,7 @@ fn power_form_jacobians_ck<const F: bool, const C: usize, const KW: usize, T: Sl
                     let v = if rational {
                         let w = a[0][C - 1];
                         // (A_d - w_d S) / w with S = A / w
-                        (a[1 + d][x] - a[1 + d][C - 1] * (a[0][x] / w)) / w
+                        project(a[1 + d][x] - a[1 + d][C - 1] * project(a[0][x], w), w)
                     } else {
                         a[1 + d][x]
                     };
@@ -566,7 +567,7 @@ fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
         if rational {
             let w = a[C - 1];
             for x in 0..C - 1 {
-                let v = a[x] / w;
+                let v = project(a[x], w);
                 finite &= v.is_finite();
                 dst[x].set(v);
             }

@@ -1,6 +1,7 @@
 //! Stack-array kernels: the recurrence A2.2 (and its first derivatives) on
 //! fixed arrays, the contraction in registers with the stride a constant.
 
+use super::project::project;
 use super::{TensorSpline, STACK_MAX_DEGREE};
 
 /// Basis values per direction in the stack arrays: degrees up to [`STACK_MAX_DEGREE`].
@@ -68,7 +69,7 @@ impl TensorSpline {
             if rational {
                 let w = a[C - 1];
                 for x in 0..C - 1 {
-                    dst[x] = a[x] / w;
+                    dst[x] = project(a[x], w);
                 }
             } else {
                 dst[..C].copy_from_slice(&a);
@@ -152,7 +153,7 @@ impl TensorSpline {
                     dst[x * nd + d] = if rational {
                         let w = a[0][C - 1];
                         // (A_d - w_d S) / w with S = A / w
-                        (a[1 + d][x] - a[1 + d][C - 1] * (a[0][x] / w)) / w
+                        project(a[1 + d][x] - a[1 + d][C - 1] * project(a[0][x], w), w)
                     } else {
                         a[1 + d][x]
                     };

@@ -70,7 +70,7 @@ impl Strategy {
 /// How the heap kernels and the grid turn each point's homogeneous sums into
 /// its results, chosen once per call by [`Finish::choose`]. (The power-form
 /// and stack kernels finish their values and Jacobians themselves, the same
-/// way: a division by the weight and the first-order quotient rule.)
+/// way: [`super::project::project`] and the first-order quotient rule.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Finish {
     /// One multi-index and one output (a value, or one derivative of a
