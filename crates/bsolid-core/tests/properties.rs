@@ -1,12 +1,13 @@
 //! Property tests of the core (proptest): partition of unity, non-negativity,
 //! local support, derivatives against central differences, unit weights equal
 //! the polynomial spline, affine invariance, grid equals scattered, clamped
-//! corners interpolate.
+//! corners interpolate, and every evaluation kernel equals the defining sum.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use bsolid_core::basis::basis_function;
 use bsolid_core::knots::validate;
+use bsolid_core::tensor::Strategy as Kernel;
 use bsolid_core::{SplineInput, TensorSpline};
 use proptest::prelude::*;
 
@@ -101,10 +102,24 @@ impl Case {
 }
 
 fn spline_case(rational: bool) -> impl Strategy<Value = Case> {
-    (1usize..=3, 1usize..=3)
-        .prop_flat_map(|(ndir, dim)| {
-            let dirs =
-                prop::collection::vec((0usize..4).prop_flat_map(|p| (Just(p), p + 1..p + 5)), ndir);
+    spline_case_of(rational, 3, 3, 4)
+}
+
+/// A case of 1 to 3 directions, each of a degree up to `max_degree` (drawn
+/// independently) and `degree + 1` to `degree + extra` control points, in
+/// R^1 to R^`max_dim`, weights in [0.2, 5] when `rational`.
+fn spline_case_of(
+    rational: bool,
+    max_degree: usize,
+    max_dim: usize,
+    extra: usize,
+) -> impl Strategy<Value = Case> {
+    (1usize..=3, 1usize..=max_dim)
+        .prop_flat_map(move |(ndir, dim)| {
+            let dirs = prop::collection::vec(
+                (0usize..=max_degree).prop_flat_map(move |p| (Just(p), p + 1..=p + extra)),
+                ndir,
+            );
             (Just(ndir), Just(dim), dirs)
         })
         .prop_flat_map(move |(ndir, dim, dirs)| {
@@ -389,6 +404,131 @@ proptest! {
             let got = s.evaluate(&x).unwrap();
             for c in 0..case.dim {
                 prop_assert!((got[c] - case.points[flat * case.dim + c]).abs() <= 1e-14 * 3.0);
+            }
+        }
+    }
+}
+
+/// The defining sum at the parameter row `t`: every control point times its
+/// tensor-product basis function (each factor from `basis_function` alone),
+/// divided by the weighted sum of the basis functions when rational; and the
+/// largest magnitude of a control point, for the tolerance.
+fn defining_sum(case: &Case, t: &[f64]) -> (Vec<f64>, f64) {
+    let (nd, dim) = (case.ndir, case.dim);
+    // N_i(t_d) of every direction, then products over the net
+    let basis: Vec<Vec<f64>> = (0..nd)
+        .map(|d| {
+            (0..case.shape[d])
+                .map(|i| {
+                    let p = case.degree[d] as i64;
+                    basis_function(p, &case.knots[d], i as i64, &[t[d]], 0).unwrap()[0]
+                })
+                .collect()
+        })
+        .collect();
+    let count: usize = case.shape.iter().product();
+    let (mut num, mut den, mut scale) = (vec![0.0; dim], 0.0, 0.0f64);
+    for flat in 0..count {
+        let mut rest = flat;
+        let mut b = 1.0;
+        for d in (0..nd).rev() {
+            b *= basis[d][rest % case.shape[d]];
+            rest /= case.shape[d];
+        }
+        let w = case.weights.as_ref().map_or(1.0, |w| w[flat]);
+        for c in 0..dim {
+            num[c] += b * w * case.points[flat * dim + c];
+            scale = scale.max(case.points[flat * dim + c].abs());
+        }
+        den += b * w;
+    }
+    if case.weights.is_some() {
+        num.iter_mut().for_each(|x| *x /= den);
+    }
+    (num, scale)
+}
+
+/// Parameter rows from `fr` (unit-cube fractions), then, per direction, a
+/// row at every knot of the domain (the other coordinates of the first row),
+/// and the two corners of the domain.
+fn rows_with_knots(s: &TensorSpline, fr: &[f64]) -> Vec<f64> {
+    let nd = s.ndir();
+    let mut x = params(s, fr);
+    let dirs = s.directions();
+    for d in 0..nd {
+        let (lo, hi) = dirs[d].domain();
+        let mut at: Vec<f64> = dirs[d]
+            .knots()
+            .iter()
+            .copied()
+            .filter(|&k| lo <= k && k <= hi)
+            .collect();
+        at.dedup();
+        for k in at {
+            let mut row = x[..nd].to_vec();
+            row[d] = k;
+            x.extend(row);
+        }
+    }
+    for end in [0, 1] {
+        x.extend(
+            dirs.iter()
+                .map(|d| if end == 0 { d.domain().0 } else { d.domain().1 }),
+        );
+    }
+    x
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+
+    /// Every kernel of the evaluator (each [`Kernel`] forced where it serves
+    /// the spline: the power form for degrees up to 3, the stack recurrence up
+    /// to 8, the heap recurrence always) equals the defining sum over every
+    /// control point, for degrees 0 to 9 drawn independently per direction,
+    /// strides 1 to 5 (1 to 4 coordinates, polynomial or rational), 1 to 3
+    /// directions, knots with repeats, at random parameters, at every knot
+    /// and at the corners. The automatic choice is the first kernel that
+    /// serves, bit for bit. Each kernel's Jacobian equals, column by column,
+    /// the first derivatives of the general path (A2.3 and the quotient rule).
+    #[test]
+    fn every_kernel_equals_the_defining_sum(case in spline_case_of(true, 9, 4, 3), rational in any::<bool>(), fr in prop::collection::vec(0.0f64..=1.0, 3..24)) {
+        let case = if rational { case } else { case.with(case.points.clone(), None) };
+        let s = case.build();
+        let (nd, dim) = (case.ndir, case.dim);
+        let x = rows_with_knots(&s, &fr);
+        let n = x.len() / nd;
+        let want: Vec<(Vec<f64>, f64)> = x.chunks(nd).map(|t| defining_sum(&case, t)).collect();
+        let columns: Vec<Vec<f64>> = (0..nd).map(|d| {
+            let mut m = vec![0i64; nd];
+            m[d] = 1;
+            s.derivative(&x, &m).unwrap()
+        }).collect();
+        let serving: Vec<Kernel> = Kernel::ALL.into_iter().filter(|k| k.serves(&s)).collect();
+        prop_assert!(serving.contains(&Kernel::HeapRecurrence));
+        let auto = s.evaluate(&x).unwrap();
+        let first = s.evaluate_with(serving[0], &x).unwrap();
+        prop_assert_eq!(auto.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), first.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        for k in Kernel::ALL {
+            if !serving.contains(&k) {
+                prop_assert!(s.evaluate_with(k, &x).is_err());
+                continue;
+            }
+            let got = s.evaluate_with(k, &x).unwrap();
+            for (pt, (g, (w, scale))) in got.chunks(dim).zip(&want).enumerate() {
+                for c in 0..dim {
+                    prop_assert!((g[c] - w[c]).abs() <= 1e-13 * (1.0 + scale), "{:?}: {} vs {} at {:?}, degrees {:?}", k, g[c], w[c], &x[pt * nd..(pt + 1) * nd], case.degree);
+                }
+            }
+            let jac = s.jacobian_with(k, &x).unwrap();
+            for (d, col) in columns.iter().enumerate() {
+                let mag = col.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+                for pt in 0..n {
+                    for c in 0..dim {
+                        let (a, b) = (jac[pt * dim * nd + c * nd + d], col[pt * dim + c]);
+                        prop_assert!((a - b).abs() <= 1e-12 * mag, "{:?} d{}: {} vs {} at {:?}, degrees {:?}", k, d, a, b, &x[pt * nd..(pt + 1) * nd], case.degree);
+                    }
+                }
             }
         }
     }
