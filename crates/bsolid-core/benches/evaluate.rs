@@ -2,11 +2,13 @@
 //! on a 20 x 20 x 20 cubic NURBS solid (seeded random net, non-uniform knots,
 //! weights in [0.5, 2]), which the power-form kernels serve; the same on
 //! solids of degree 5 (the stack-array recurrence) and 10 (the heap
-//! recurrence), a second derivative and a polynomial cubic surface.
+//! recurrence), a second derivative and a polynomial cubic surface; and the
+//! stack-array kernels against the heap kernels on degrees 5 and 8.
 //! Throughput is reported in points per second.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
+use bsolid_core::tensor::Strategy;
 use bsolid_core::{SplineInput, TensorSpline};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
@@ -105,6 +107,28 @@ fn bench(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("d2u-dw", n), &params, |b, p| {
             b.iter(|| black_box(solid.derivative(p, &[2, 0, 1]).expect("in domain")))
         });
+        group.finish();
+    }
+
+    // what the stack-array kernels gain over the heap kernels they replace
+    for (p, n) in [(5usize, 100_000usize), (8, 20_000)] {
+        let solid = spline(3, 12, p, 3, true, &mut rng);
+        let params: Vec<f64> = (0..n * 3).map(|_| rng.next()).collect();
+        let mut group = c.benchmark_group(format!("stack-or-heap-degree-{p}"));
+        group.sample_size(10);
+        group.throughput(Throughput::Elements(n as u64));
+        for k in [Strategy::StackRecurrence, Strategy::HeapRecurrence] {
+            group.bench_with_input(
+                BenchmarkId::new(format!("{k:?}-values"), n),
+                &params,
+                |b, p| b.iter(|| black_box(solid.evaluate_with(k, p).expect("in domain"))),
+            );
+            group.bench_with_input(
+                BenchmarkId::new(format!("{k:?}-jacobian"), n),
+                &params,
+                |b, p| b.iter(|| black_box(solid.jacobian_with(k, p).expect("in domain"))),
+            );
+        }
         group.finish();
     }
 
