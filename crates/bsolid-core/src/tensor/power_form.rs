@@ -63,7 +63,7 @@ pub(crate) struct PowerForm {
     origin: Vec<f64>,
     mid: Vec<f64>,
     inv_h: Vec<f64>,
-    /// Every span's table is accurate: the fixed-degree kernels may use it.
+    /// Every span's table is accurate: the power-form kernels may use it.
     pub(super) ok: bool,
 }
 
@@ -715,7 +715,7 @@ mod tests {
         bits(&base) != bits(&fused)
     }
 
-    /// The two compiled copies of every fixed-degree kernel (scattered values
+    /// The two compiled copies of every power-form kernel (scattered values
     /// and Jacobians, the grid's u/v stage and both w stages) agree, for one
     /// to three directions, strides 1 to 4, degrees 0 to 3, polynomial and
     /// rational: the AVX2+FMA and AVX-512 copies bit for bit with the same
