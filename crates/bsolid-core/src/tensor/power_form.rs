@@ -1,8 +1,9 @@
-//! The hot loops of point evaluation, written so that the compiler can keep
-//! everything in registers.
+//! The power-form kernels ([`super::Strategy::PowerForm`]): scattered values
+//! and Jacobians of degrees up to [`POWER_FORM_MAX_DEGREE`], written so that
+//! the compiler can keep everything in registers.
 //!
-//! The general kernels of [`super`] take every loop bound at run time. Here
-//! the two bounds that matter are compile-time constants, chosen at run time
+//! The stack kernels make the stride a constant and the heap kernels take
+//! every loop bound at run time. Here the two bounds that matter are compile-time constants, chosen at run time
 //! by one `match` per call (not per point):
 //!
 //! - `C`, the stride of the homogeneous net (`dim`, or `dim + 1` when
@@ -16,7 +17,7 @@
 //! of the whole batch (for degrees 2 and 3 from the [`PowerForm`] of the span,
 //! one Horner pass on a SIMD vector; degree 1 by its one-step recurrence),
 //! then the contractions, whose `(p+1) (q+1)` rows and net offsets are one
-//! flat loop. Degrees of [`MAXK`] and above use the general kernels.
+//! flat loop. Degrees above [`POWER_FORM_MAX_DEGREE`] use the stack or heap kernels.
 //! Products are accumulated with fused multiply-adds where the CPU has them.
 //!
 //! Outputs are written once, through [`Slot`], also into memory that need not
@@ -24,72 +25,27 @@
 //! zero-filling pass over the output, and no page of it touched twice. A
 //! non-finite result is noticed as it is written, never by reading back.
 
-use std::mem::MaybeUninit;
-
-use super::{BasisMatrix, TensorSpline};
+use super::arith::fma;
+use super::project::project;
+use super::{Slot, TensorSpline, POWER_FORM_MAX_DEGREE};
 use crate::basis::{basis_funs_fixed, ders_basis_funs, BasisScratch};
 use crate::simd::{self, Isa, Kernel};
 
-/// One output value of an evaluation: an `f64`, or a `MaybeUninit<f64>` of
-/// memory not yet initialised. Kernels only ever write their outputs.
-pub trait Slot: Send {
-    /// Stores `v`.
-    fn set(&mut self, v: f64);
-}
-
-impl Slot for f64 {
-    #[inline(always)]
-    fn set(&mut self, v: f64) {
-        *self = v;
-    }
-}
-
-impl Slot for MaybeUninit<f64> {
-    #[inline(always)]
-    fn set(&mut self, v: f64) {
-        *self = MaybeUninit::new(v);
-    }
-}
-
-/// Copies `src` to `dst`; the index of the first group of `per` values with a
-/// non-finite value, if any.
-#[inline(always)]
-pub(super) fn copy_checked<T: Slot>(src: &[f64], dst: &mut [T], per: usize) -> Option<usize> {
-    let mut bad = None;
-    for (k, (d, &v)) in dst.iter_mut().zip(src).enumerate() {
-        if !v.is_finite() && bad.is_none() {
-            bad = Some(k / per);
-        }
-        d.set(v);
-    }
-    bad
-}
-
-/// Basis functions per direction handled here: degrees up to `MAXK - 1`.
-pub(super) const MAXK: usize = 4;
-
-/// `a * b + c`: fused (one rounding) in the code compiled for FMA
-/// (`FMA = true`, see [`crate::simd`]), else a multiply and an add.
-#[inline(always)]
-pub(crate) fn fma<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
-    if FMA {
-        a.mul_add(b, c)
-    } else {
-        a * b + c
-    }
-}
+/// Basis functions per direction in the power form, one SIMD vector:
+/// degrees up to [`POWER_FORM_MAX_DEGREE`].
+pub(super) const WIDTH: usize = POWER_FORM_MAX_DEGREE + 1;
 
 /// The non-zero basis functions of every span of a direction of degree
-/// below [`MAXK`], in power form in the span's own scale: for span `s` of
+/// at most [`POWER_FORM_MAX_DEGREE`], in power form in the span's own scale: for span `s` of
 /// length `h` and end `e` (0: about `knots[s]`, 1: about `knots[s + 1]`),
 /// `coef[m][i]` is the coefficient of `y^m` in `N_{s-p+i}(knots[s + e] + h y)`,
-/// zero-padded to `MAXK x MAXK` (the Taylor coefficients `h^m N^(m) / m!` at
+/// zero-padded to `WIDTH x WIDTH` (the Taylor coefficients `h^m N^(m) / m!` at
 /// that end, from Piegl & Tiller A2.3).
 ///
 /// A point uses the expansion about the nearer end of its span, so `|y|` is
 /// at most 1/2 and, at a knot, `y = 0` and the values are exactly those of
 /// the recurrence there (a clamped end interpolates exactly). Evaluating all
-/// `MAXK` functions is then `MAXK - 1` fused multiply-adds of one SIMD vector
+/// `WIDTH` functions is then `WIDTH - 1` fused multiply-adds of one SIMD vector
 /// (Horner), with no division and no data-dependent branch, instead of the
 /// `O(p^2)` recurrence.
 ///
@@ -100,32 +56,33 @@ pub(crate) fn fma<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
 /// `(k - knots[s + e]) / h`. A span shorter than 2^-1000 or longer than
 /// 2^1000 (where `1 / h` would lose bits), or coefficients that come out
 /// beyond that bound or not finite, make the whole direction [`ok`](Self::ok)
-/// false, and such a spline takes the general kernels.
+/// false, and such a spline takes the stack or heap kernels.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub(crate) struct PowerForm {
     coef: Vec<f64>,
     origin: Vec<f64>,
     mid: Vec<f64>,
     inv_h: Vec<f64>,
-    /// Every span's table is accurate: the fixed-degree kernels may use it.
+    /// Every span's table is accurate: the power-form kernels may use it.
     pub(super) ok: bool,
 }
 
 /// Spans whose power form is used: `2^-1000 <= h <= 2^1000`.
 const H_MIN: f64 = 9.332636185032189e-302; // 2^-1000
 const H_MAX: f64 = 1.0715086071862673e301; // 2^1000
-/// Bound on the power-form coefficients of a basis function of degree <= 3 in
+/// Bound on the power-form coefficients of a basis function of degree at
+/// most [`POWER_FORM_MAX_DEGREE`] in
 /// its span's scale (48 in exact arithmetic), with room for rounding.
 const COEF_MAX: f64 = 64.0;
 
 impl PowerForm {
-    /// The table for `n` control points of degree `p` (empty for `p >= MAXK`).
+    /// The table for `n` control points of degree `p` (empty above [`POWER_FORM_MAX_DEGREE`]).
     pub(super) fn new(knots: &[f64], n: usize, p: usize) -> Self {
-        if p >= MAXK {
+        if p > POWER_FORM_MAX_DEGREE {
             return Self::default();
         }
         let spans = n - p;
-        let mut coef = vec![0.0; spans * 2 * MAXK * MAXK];
+        let mut coef = vec![0.0; spans * 2 * WIDTH * WIDTH];
         let mut origin = vec![0.0; spans * 2];
         let mut mid = vec![f64::INFINITY; spans];
         let mut inv_h = vec![0.0; spans];
@@ -148,7 +105,7 @@ impl PowerForm {
             inv_h[k] = 1.0 / h;
             for (e, t0) in [a, b].into_iter().enumerate() {
                 origin[2 * k + e] = t0;
-                let c = &mut coef[(2 * k + e) * MAXK * MAXK..(2 * k + e + 1) * MAXK * MAXK];
+                let c = &mut coef[(2 * k + e) * WIDTH * WIDTH..(2 * k + e + 1) * WIDTH * WIDTH];
                 // values at the end from the knots as given (exactly the
                 // recurrence's), the derivatives in the span's scale
                 ders_basis_funs(knots, span, p, t0, 0, &mut scratch, &mut ders);
@@ -163,13 +120,13 @@ impl PowerForm {
                     for i in 0..=p {
                         let v = ders[m * (p + 1) + i] / factorial;
                         ok &= v.abs() <= COEF_MAX; // false for NaN too
-                        c[m * MAXK + i] = v;
+                        c[m * WIDTH + i] = v;
                     }
                 }
             }
         }
         if !ok {
-            // the general kernels serve this direction: keep no partial table
+            // the stack or heap kernels serve this direction: keep no partial table
             return Self::default();
         }
         Self {
@@ -181,18 +138,18 @@ impl PowerForm {
         }
     }
 
-    /// The `MAXK` basis values (zeros after the `p + 1` non-zero ones) of
+    /// The `WIDTH` basis values (zeros after the `p + 1` non-zero ones) of
     /// span `k` (counted from the first, `span - p`) at `t`.
     #[inline(always)]
-    fn eval<const F: bool>(&self, k: usize, t: f64) -> [f64; MAXK] {
+    fn eval<const F: bool>(&self, k: usize, t: f64) -> [f64; WIDTH] {
         let e = 2 * k + usize::from(t > self.mid[k]);
         let y = (t - self.origin[e]) * self.inv_h[k];
-        let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
-        let mut b = [0.0; MAXK];
-        b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
-        for m in (0..MAXK - 1).rev() {
-            for i in 0..MAXK {
-                b[i] = fma::<F>(b[i], y, c[m * MAXK + i]);
+        let c = &self.coef[e * WIDTH * WIDTH..(e + 1) * WIDTH * WIDTH];
+        let mut b = [0.0; WIDTH];
+        b.copy_from_slice(&c[(WIDTH - 1) * WIDTH..]);
+        for m in (0..WIDTH - 1).rev() {
+            for i in 0..WIDTH {
+                b[i] = fma::<F>(b[i], y, c[m * WIDTH + i]);
             }
         }
         b
@@ -202,18 +159,18 @@ impl PowerForm {
 impl PowerForm {
     /// [`Self::eval`] and the first derivatives, from the same Horner pass.
     #[inline(always)]
-    fn eval_d<const F: bool>(&self, k: usize, t: f64) -> ([f64; MAXK], [f64; MAXK]) {
+    fn eval_d<const F: bool>(&self, k: usize, t: f64) -> ([f64; WIDTH], [f64; WIDTH]) {
         let e = 2 * k + usize::from(t > self.mid[k]);
         let inv_h = self.inv_h[k];
         let y = (t - self.origin[e]) * inv_h;
-        let c = &self.coef[e * MAXK * MAXK..(e + 1) * MAXK * MAXK];
-        let mut b = [0.0; MAXK];
-        b.copy_from_slice(&c[(MAXK - 1) * MAXK..]);
-        let mut d = [0.0; MAXK];
-        for m in (0..MAXK - 1).rev() {
-            for i in 0..MAXK {
+        let c = &self.coef[e * WIDTH * WIDTH..(e + 1) * WIDTH * WIDTH];
+        let mut b = [0.0; WIDTH];
+        b.copy_from_slice(&c[(WIDTH - 1) * WIDTH..]);
+        let mut d = [0.0; WIDTH];
+        for m in (0..WIDTH - 1).rev() {
+            for i in 0..WIDTH {
                 d[i] = fma::<F>(d[i], y, b[i]);
-                b[i] = fma::<F>(b[i], y, c[m * MAXK + i]);
+                b[i] = fma::<F>(b[i], y, c[m * WIDTH + i]);
             }
         }
         for di in &mut d {
@@ -223,17 +180,9 @@ impl PowerForm {
     }
 }
 
-/// Whether [`value_rows`] serves this spline.
-pub(super) fn fits(s: &TensorSpline) -> bool {
-    s.stride <= 4
-        && s.dirs
-            .iter()
-            .all(|d| d.degree == 0 || (d.degree < MAXK && d.poly.ok))
-}
-
 /// Runs the [`Kernel`] `$kernel::<C, KW, T>(s, p, o)` on the instruction
 /// set `$isa`, with the stride `C` and the w-width `KW` of the spline `s` as
-/// constants (a spline that [`fits`]).
+/// constants (a spline that [`super::Strategy::PowerForm`] serves).
 macro_rules! by_stride_and_width {
     ($isa:expr, $kernel:ident, $s:expr, $p:expr, $o:expr) => {{
         macro_rules! width {
@@ -256,38 +205,55 @@ macro_rules! by_stride_and_width {
 }
 
 /// Points at the parameter rows `p` into `o` (`dim` values per row), for a
-/// spline that [`fits`]. Returns the first row whose result is not finite.
-pub(super) fn value_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    value_rows_on(simd::isa(), s, p, o)
+/// spline that [`super::Strategy::PowerForm`] serves. Returns the first row whose result is not finite.
+pub(super) fn power_form_values<T: Slot>(
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    power_form_values_on(simd::isa(), s, p, o)
 }
 
-/// [`value_rows`] on the instruction set `isa`.
-fn value_rows_on<T: Slot>(isa: Isa, s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    by_stride_and_width!(isa, Values, s, p, o)
+/// [`power_form_values`] on the instruction set `isa`.
+fn power_form_values_on<T: Slot>(
+    isa: Isa,
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    by_stride_and_width!(isa, PowerFormValues, s, p, o)
 }
 
-/// The arguments of [`rows_ck`], as a [`Kernel`].
-struct Values<'a, const C: usize, const KW: usize, T>(&'a TensorSpline, &'a [f64], &'a mut [T]);
+/// The arguments of [`power_form_values_ck`], as a [`Kernel`].
+struct PowerFormValues<'a, const C: usize, const KW: usize, T>(
+    &'a TensorSpline,
+    &'a [f64],
+    &'a mut [T],
+);
 
-impl<const C: usize, const KW: usize, T: Slot> Kernel for Values<'_, C, KW, T> {
+impl<const C: usize, const KW: usize, T: Slot> Kernel for PowerFormValues<'_, C, KW, T> {
     type Output = Option<usize>;
     const USE_AVX512: bool = true;
     #[inline(always)]
     fn run<const F: bool>(self) -> Option<usize> {
-        rows_ck::<F, C, KW, T>(self.0, self.1, self.2)
+        power_form_values_ck::<F, C, KW, T>(self.0, self.1, self.2)
     }
 }
 
-/// The arguments of [`jac_ck`], as a [`Kernel`].
-struct Jacobians<'a, const C: usize, const KW: usize, T>(&'a TensorSpline, &'a [f64], &'a mut [T]);
+/// The arguments of [`power_form_jacobians_ck`], as a [`Kernel`].
+struct PowerFormJacobians<'a, const C: usize, const KW: usize, T>(
+    &'a TensorSpline,
+    &'a [f64],
+    &'a mut [T],
+);
 
-impl<const C: usize, const KW: usize, T: Slot> Kernel for Jacobians<'_, C, KW, T> {
+impl<const C: usize, const KW: usize, T: Slot> Kernel for PowerFormJacobians<'_, C, KW, T> {
     type Output = Option<usize>;
     // 32 registers hold the value and derivative accumulators: 20 % faster
     const USE_AVX512: bool = true;
     #[inline(always)]
     fn run<const F: bool>(self) -> Option<usize> {
-        jac_ck::<F, C, KW, T>(self.0, self.1, self.2)
+        power_form_jacobians_ck::<F, C, KW, T>(self.0, self.1, self.2)
     }
 }
 
@@ -299,7 +265,7 @@ struct Layout {
     sv: usize,
     ku: usize,
     kv: usize,
-    offs: [usize; MAXK * MAXK],
+    offs: [usize; WIDTH * WIDTH],
     nij: usize,
     /// Values from the first touched control point to the end of the last w-run.
     last: usize,
@@ -310,7 +276,7 @@ impl Layout {
         let [du, dv, dw] = &s.dirs;
         let (su, sv) = (dv.n_net() * dw.n_net() * C, dw.n_net() * C);
         let (ku, kv) = (du.degree + 1, dv.degree + 1);
-        let mut offs = [0usize; MAXK * MAXK];
+        let mut offs = [0usize; WIDTH * WIDTH];
         for i in 0..ku {
             for j in 0..kv {
                 offs[i * kv + j] = i * su + j * sv;
@@ -330,7 +296,7 @@ impl Layout {
 }
 
 #[inline(always)]
-fn rows_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
+fn power_form_values_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     s: &TensorSpline,
     p: &[f64],
     o: &mut [T],
@@ -415,22 +381,31 @@ fn rows_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
 }
 
 /// Jacobians at the parameter rows `p` into `o` (`dim * ndir` values per
-/// row, `J[x][d] = d x / d u_d` row-major), for a spline that [`fits`].
+/// row, `J[x][d] = d x / d u_d` row-major), for a spline that [`super::Strategy::PowerForm`] serves.
 /// Returns the first row whose result is not finite.
-pub(super) fn jacobian_rows<T: Slot>(s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    jacobian_rows_on(simd::isa(), s, p, o)
+pub(super) fn power_form_jacobians<T: Slot>(
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    power_form_jacobians_on(simd::isa(), s, p, o)
 }
 
-/// [`jacobian_rows`] on the instruction set `isa`.
-fn jacobian_rows_on<T: Slot>(isa: Isa, s: &TensorSpline, p: &[f64], o: &mut [T]) -> Option<usize> {
-    by_stride_and_width!(isa, Jacobians, s, p, o)
+/// [`power_form_jacobians`] on the instruction set `isa`.
+fn power_form_jacobians_on<T: Slot>(
+    isa: Isa,
+    s: &TensorSpline,
+    p: &[f64],
+    o: &mut [T],
+) -> Option<usize> {
+    by_stride_and_width!(isa, PowerFormJacobians, s, p, o)
 }
 
 /// The Jacobian kernel: values and first derivatives of the homogeneous map
 /// in one pass over the touched control points (each w-run is contracted
 /// with the w values and the w derivatives), then the quotient rule.
 #[inline(always)]
-fn jac_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
+fn power_form_jacobians_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     s: &TensorSpline,
     p: &[f64],
     o: &mut [T],
@@ -453,7 +428,7 @@ fn jac_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     let mut bases = [0usize; BATCH];
     // values and derivatives per direction and point (padded directions: 1 and 0)
     let mut nb = [[[1.0, 0.0, 0.0, 0.0]; BATCH]; 3];
-    let mut db = [[[0.0; MAXK]; BATCH]; 3];
+    let mut db = [[[0.0; WIDTH]; BATCH]; 3];
     for (bi, (pb, ob)) in p
         .chunks(BATCH * nd)
         .zip(o.chunks_mut(BATCH * per))
@@ -506,7 +481,7 @@ fn jac_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
                     let v = if rational {
                         let w = a[0][C - 1];
                         // (A_d - w_d S) / w with S = A / w
-                        (a[1 + d][x] - a[1 + d][C - 1] * (a[0][x] / w)) / w
+                        project(a[1 + d][x] - a[1 + d][C - 1] * project(a[0][x], w), w)
                     } else {
                         a[1 + d][x]
                     };
@@ -522,7 +497,7 @@ fn jac_ck<const F: bool, const C: usize, const KW: usize, T: Slot>(
     None
 }
 
-/// Points per batch of [`rows_ck`].
+/// Points per batch of [`power_form_values_ck`].
 const BATCH: usize = 32;
 
 /// The contractions of one batch: point `q` has its first touched control
@@ -533,7 +508,7 @@ const BATCH: usize = 32;
 fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
     net: &[f64],
     bases: &[usize],
-    nb: &[[[f64; MAXK]; BATCH]; 3],
+    nb: &[[[f64; WIDTH]; BATCH]; 3],
     offs: &[usize],
     last: usize,
     ku: usize,
@@ -547,7 +522,7 @@ fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
         let (nu, nv) = (&nb[0][row], &nb[1][row]);
         let mut nw = [0.0; KW];
         nw.copy_from_slice(&nb[2][row][..KW]);
-        let mut nuv = [0.0; MAXK * MAXK];
+        let mut nuv = [0.0; WIDTH * WIDTH];
         for i in 0..ku {
             for j in 0..kv {
                 nuv[i * kv + j] = nu[i] * nv[j];
@@ -592,7 +567,7 @@ fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
         if rational {
             let w = a[C - 1];
             for x in 0..C - 1 {
-                let v = a[x] / w;
+                let v = project(a[x], w);
                 finite &= v.is_finite();
                 dst[x].set(v);
             }
@@ -609,381 +584,9 @@ fn contract_batch<const F: bool, const C: usize, const KW: usize, T: Slot>(
     None
 }
 
-/// The last (w) stage of a grid for one u index: for every (v, w) grid point
-/// `acc = sum_k Bw[g, k] t2[b, sw - r + k, :]`, then the point itself (divided
-/// by its weight when rational) written to `o`. Returns the index of the first
-/// point that is not finite.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn grid_w<T: Slot>(
-    c: usize,
-    t2: &[f64],
-    bw: &BasisMatrix,
-    order: usize,
-    mv: usize,
-    n3: usize,
-    r: usize,
-    rational: bool,
-    o: &mut [T],
-) -> Option<usize> {
-    grid_w_on(simd::isa(), c, t2, bw, order, mv, n3, r, rational, o)
-}
-
-/// [`grid_w`] on the instruction set `isa`.
-#[allow(clippy::too_many_arguments)]
-fn grid_w_on<T: Slot>(
-    isa: Isa,
-    c: usize,
-    t2: &[f64],
-    bw: &BasisMatrix,
-    order: usize,
-    mv: usize,
-    n3: usize,
-    r: usize,
-    rational: bool,
-    o: &mut [T],
-) -> Option<usize> {
-    macro_rules! go {
-        ($c:literal, $r:literal) => {
-            match r {
-                0 => simd::run_on(isa, WStage::<$c, 1, $r, T>(t2, bw, order, mv, n3, r, o)),
-                1 => simd::run_on(isa, WStage::<$c, 2, $r, T>(t2, bw, order, mv, n3, r, o)),
-                2 => simd::run_on(isa, WStage::<$c, 3, $r, T>(t2, bw, order, mv, n3, r, o)),
-                3 => simd::run_on(isa, WStage::<$c, 4, $r, T>(t2, bw, order, mv, n3, r, o)),
-                // any other width: the same loop with a run-time bound
-                _ => simd::run_on(isa, WStage::<$c, 0, $r, T>(t2, bw, order, mv, n3, r, o)),
-            }
-        };
-    }
-    match (c, rational) {
-        (1, _) => go!(1, false),
-        (2, false) => go!(2, false),
-        (3, false) => go!(3, false),
-        (4, false) => go!(4, false),
-        (2, true) => go!(2, true),
-        (3, true) => go!(3, true),
-        _ => go!(4, true),
-    }
-}
-
-/// The arguments of [`grid_w_ck`], as a [`Kernel`].
-struct WStage<'a, const C: usize, const KW: usize, const R: bool, T>(
-    &'a [f64],
-    &'a BasisMatrix,
-    usize,
-    usize,
-    usize,
-    usize,
-    &'a mut [T],
-);
-
-impl<const C: usize, const KW: usize, const R: bool, T: Slot> Kernel for WStage<'_, C, KW, R, T> {
-    type Output = Option<usize>;
-    #[inline(always)]
-    fn run<const F: bool>(self) -> Option<usize> {
-        let WStage(t2, bw, order, mv, n3, r, o) = self;
-        grid_w_ck::<F, C, KW, R, T>(t2, bw, order, mv, n3, r, o)
-    }
-}
-
-/// The point from its homogeneous sums: divided by the weight (last lane,
-/// which becomes 1) when `R`, else as it is.
-#[inline(always)]
-fn project<const C: usize, const R: bool>(acc: [f64; C]) -> [f64; C] {
-    if R {
-        let inv = 1.0 / acc[C - 1];
-        acc.map(|a| a * inv)
-    } else {
-        acc
-    }
-}
-
-/// One point of the w stage: `sum_k Bw[g, k] row[first + k]`, projected.
-#[inline(always)]
-fn w_point<const F: bool, const C: usize, const KW: usize, const R: bool>(
-    row: &[f64],
-    bw: WRows<'_>,
-    g: usize,
-    width: usize,
-) -> [f64; C] {
-    project::<C, R>(w_sum::<F, C, KW>(row, bw, g, width))
-}
-
-/// The rows of one derivative order of a [`BasisMatrix`] as plain slices and
-/// numbers, held in registers through the w stage's loop (not loaded again
-/// from the matrix for every point).
-#[derive(Clone, Copy)]
-struct WRows<'a> {
-    spans: &'a [usize],
-    vals: &'a [f64],
-    /// Values from one grid parameter's rows to the next's.
-    step: usize,
-    /// Where the order's row starts among a parameter's rows.
-    at: usize,
-    p1: usize,
-}
-
-impl<'a> WRows<'a> {
-    #[inline(always)]
-    fn new(bw: &'a BasisMatrix, order: usize) -> Self {
-        Self {
-            spans: &bw.spans,
-            vals: &bw.vals,
-            step: bw.rows * bw.p1,
-            at: order * bw.p1,
-            p1: bw.p1,
-        }
-    }
-
-    /// Row `order` of grid parameter `g` (as `BasisMatrix::row`).
-    #[inline(always)]
-    fn row(&self, g: usize) -> &'a [f64] {
-        let o = g * self.step + self.at;
-        &self.vals[o..o + self.p1]
-    }
-}
-
-/// The homogeneous sums of one point of the w stage.
-#[inline(always)]
-fn w_sum<const F: bool, const C: usize, const KW: usize>(
-    row: &[f64],
-    bw: WRows<'_>,
-    g: usize,
-    width: usize,
-) -> [f64; C] {
-    let first = bw.spans[g] + 1 - width;
-    let b = bw.row(g);
-    let src = &row[first * C..(first + width) * C];
-    let mut acc = [0.0; C];
-    if KW == 0 {
-        for (x, &bk) in src.chunks_exact(C).zip(b) {
-            for c in 0..C {
-                acc[c] = fma::<F>(bk, x[c], acc[c]);
-            }
-        }
-    } else {
-        for k in 0..KW {
-            for c in 0..C {
-                acc[c] = fma::<F>(b[k], src[k * C + c], acc[c]);
-            }
-        }
-    }
-    acc
-}
-
-/// The w stage for `KW` basis functions in w (`KW = 0`: `r + 1` of them,
-/// known only at run time), polynomial or rational (`R`).
-///
-/// Finiteness is tracked without a branch per value: `v * 0` is 0 for a
-/// finite `v` and NaN otherwise, summed per lane over a row; only a row whose
-/// sum is not 0 is searched again (the output is write-only) for its first
-/// bad point.
-#[inline(always)]
-fn grid_w_ck<const F: bool, const C: usize, const KW: usize, const R: bool, T: Slot>(
-    t2: &[f64],
-    bw: &BasisMatrix,
-    order: usize,
-    mv: usize,
-    n3: usize,
-    r: usize,
-    o: &mut [T],
-) -> Option<usize> {
-    let mw = bw.spans.len();
-    let dim = if R { C - 1 } else { C };
-    let width = if KW == 0 { r + 1 } else { KW };
-    let bw = WRows::new(bw, order);
-    for bi in 0..mv {
-        let row = &t2[bi * n3 * C..(bi + 1) * n3 * C];
-        let point = |g: usize| w_point::<F, C, KW, R>(row, bw, g, width);
-        let out_row = &mut o[bi * mw * dim..(bi + 1) * mw * dim];
-        let mut check = [0.0; C];
-        let mut put = |v: [f64; C], dst: &mut [T]| {
-            for c in 0..C {
-                check[c] = fma::<F>(v[c], 0.0, check[c]);
-            }
-            for x in 0..dim {
-                dst[x].set(v[x]);
-            }
-        };
-        for (g, dst) in out_row.chunks_exact_mut(dim).enumerate() {
-            put(point(g), dst);
-        }
-        if check.iter().any(|&c| c != 0.0) {
-            let g = (0..mw).find(|&g| point(g)[..dim].iter().any(|v| !v.is_finite()));
-            return Some(bi * mw + g.unwrap_or(0));
-        }
-    }
-    None
-}
-
-/// Appends `sum_j v_j x_j` to `dst` for the terms `(v_j, x_j)`, slices of
-/// one length: the first term starts the sum (no zero-filling), the others
-/// are added to it. No terms append nothing.
-#[inline(always)]
-pub(crate) fn extend_combination<'a, const F: bool>(
-    dst: &mut Vec<f64>,
-    mut terms: impl Iterator<Item = (f64, &'a [f64])>,
-) {
-    let start = dst.len();
-    let Some((v, x)) = terms.next() else {
-        return;
-    };
-    dst.extend(x.iter().map(|&y| v * y));
-    for (v, x) in terms {
-        for (d, &y) in dst[start..].iter_mut().zip(x) {
-            *d = fma::<F>(v, y, *d);
-        }
-    }
-}
-
-/// The first two stages of a grid for one u index: the net contracted along
-/// u, `t1 = sum_i bu[i] P[first_u + i]` (the net's u-slabs have `slab`
-/// values), then along v, for every v index `b`,
-/// `t2[b] = sum_j Bv[b, j] t1[sv_b - q + j]` (t1's v-runs have `run` values).
-#[allow(clippy::too_many_arguments)]
-pub(super) fn grid_uv(
-    net: &[f64],
-    bu: &[f64],
-    first_u: usize,
-    slab: usize,
-    bv: &BasisMatrix,
-    order_v: usize,
-    run: usize,
-    t1: &mut Vec<f64>,
-    t2: &mut Vec<f64>,
-) {
-    simd::dispatch(UvStage {
-        net,
-        bu,
-        first_u,
-        slab,
-        bv,
-        order_v,
-        run,
-        t1,
-        t2,
-    });
-}
-
-/// The arguments of [`grid_uv`], as a [`Kernel`].
-struct UvStage<'a> {
-    net: &'a [f64],
-    bu: &'a [f64],
-    first_u: usize,
-    slab: usize,
-    bv: &'a BasisMatrix,
-    order_v: usize,
-    run: usize,
-    t1: &'a mut Vec<f64>,
-    t2: &'a mut Vec<f64>,
-}
-
-impl Kernel for UvStage<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn run<const F: bool>(self) {
-        let UvStage {
-            net,
-            bu,
-            first_u,
-            slab,
-            bv,
-            order_v,
-            run,
-            t1,
-            t2,
-        } = self;
-        let q = bv.p1 - 1;
-        t1.clear();
-        extend_combination::<F>(
-            t1,
-            bu.iter()
-                .enumerate()
-                .map(|(i, &b)| (b, &net[(first_u + i) * slab..(first_u + i + 1) * slab])),
-        );
-        t2.clear();
-        for (bi, &sv) in bv.spans.iter().enumerate() {
-            let first = sv - q;
-            extend_combination::<F>(
-                t2,
-                bv.row(bi, order_v)
-                    .iter()
-                    .enumerate()
-                    .map(|(j, &b)| (b, &t1[(first + j) * run..(first + j + 1) * run])),
-            );
-        }
-    }
-}
-
-/// The last (w) stage of a grid for one u index, homogeneous (for the
-/// quotient rule after it): for every (v, w) grid point,
-/// `hom[b, g, :] = sum_k Bw[g, k] t2[b, sw - r + k, :]`, stride `c`, `mv` v
-/// indices, `n3` control points along w.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn grid_w_hom(
-    c: usize,
-    t2: &[f64],
-    bw: &BasisMatrix,
-    order: usize,
-    mv: usize,
-    n3: usize,
-    hom: &mut [f64],
-) {
-    simd::dispatch(WHomStage {
-        c,
-        t2,
-        bw,
-        order,
-        mv,
-        n3,
-        hom,
-    });
-}
-
-/// The arguments of [`grid_w_hom`], as a [`Kernel`].
-struct WHomStage<'a> {
-    c: usize,
-    t2: &'a [f64],
-    bw: &'a BasisMatrix,
-    order: usize,
-    mv: usize,
-    n3: usize,
-    hom: &'a mut [f64],
-}
-
-impl Kernel for WHomStage<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn run<const F: bool>(self) {
-        let WHomStage {
-            c,
-            t2,
-            bw,
-            order,
-            mv,
-            n3,
-            hom,
-        } = self;
-        let (mw, r) = (bw.spans.len(), bw.p1 - 1);
-        let bw = WRows::new(bw, order);
-        for bi in 0..mv {
-            for g in 0..mw {
-                let sw = bw.spans[g];
-                let base = (bi * mw + g) * c;
-                let dst = &mut hom[base..base + c];
-                dst.fill(0.0);
-                let src = &t2[(bi * n3 + sw - r) * c..(bi * n3 + sw + 1) * c];
-                for (k, &b) in bw.row(g).iter().enumerate() {
-                    for (x, &y) in dst.iter_mut().zip(&src[k * c..(k + 1) * c]) {
-                        *x = fma::<F>(b, y, *x);
-                    }
-                }
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::grid::{grid_w_projected_on, BasisMatrix, UvStage, WHomStage};
     use super::*;
     use crate::knots::{find_span, validate};
     use crate::tensor::test_support::{gapped_knots, wavy_solid};
@@ -1112,7 +715,7 @@ mod tests {
         bits(&base) != bits(&fused)
     }
 
-    /// The two compiled copies of every fixed-degree kernel (scattered values
+    /// The two compiled copies of every power-form kernel (scattered values
     /// and Jacobians, the grid's u/v stage and both w stages) agree, for one
     /// to three directions, strides 1 to 4, degrees 0 to 3, polynomial and
     /// rational: the AVX2+FMA and AVX-512 copies bit for bit with the same
@@ -1123,9 +726,9 @@ mod tests {
         let mut differ = 0;
         for ndir in 1..=3 {
             for (dim, rational) in [(1, false), (2, true), (3, false), (3, true)] {
-                for degree in 0..MAXK {
+                for degree in 0..WIDTH {
                     let s = uneven(ndir, dim, degree, rational);
-                    assert!(fits(&s));
+                    assert!(super::super::Strategy::PowerForm.serves(&s));
                     let (lo, hi) = s.dirs[0].domain();
                     let rows: Vec<f64> = (0..300 * ndir)
                         .map(|i| lo + (hi - lo) * (f64::from(i as u32) * 0.618_034).fract())
@@ -1134,12 +737,12 @@ mod tests {
                         format!("ndir {ndir}, dim {dim}, degree {degree}, rational {rational}");
                     differ += usize::from(on_each_isa(&format!("values, {case}"), |isa| {
                         let mut o = vec![0.0; 300 * dim];
-                        assert_eq!(value_rows_on(isa, &s, &rows, &mut o), None);
+                        assert_eq!(power_form_values_on(isa, &s, &rows, &mut o), None);
                         o
                     }));
                     differ += usize::from(on_each_isa(&format!("jacobians, {case}"), |isa| {
                         let mut o = vec![0.0; 300 * dim * ndir];
-                        assert_eq!(jacobian_rows_on(isa, &s, &rows, &mut o), None);
+                        assert_eq!(power_form_jacobians_on(isa, &s, &rows, &mut o), None);
                         o
                     }));
                     if ndir < 3 {
@@ -1183,7 +786,7 @@ mod tests {
                             let what = format!("w stage at u[{a}], deriv {m:?}, {case}");
                             differ += usize::from(on_each_isa(&what, |isa| {
                                 let mut o = vec![0.0; 23 * 23 * dim];
-                                let r = grid_w_on(
+                                let r = grid_w_projected_on(
                                     isa, c, &t2, &mats[2], m[2], 23, n3, degree, rational, &mut o,
                                 );
                                 assert_eq!(r, None);
@@ -1223,7 +826,7 @@ mod tests {
         /// a few ulps inside spans, exactly at every knot, and zeros after
         /// the `p + 1` non-zero values; for knots with repeats and unequal spans.
         #[test]
-        fn power_form_equals_the_recurrence(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..MAXK, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
+        fn power_form_equals_the_recurrence(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..WIDTH, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
             let knots = gapped_knots(&gaps, p, 0.37, 1.0);
             let n = knots.len() - p - 1;
             prop_assume!(n > p && validate(crate::error::Dir::Bare, &knots, n, p).is_ok());
@@ -1242,7 +845,7 @@ mod tests {
                 let exact = at_knots.contains(&t);
                 // both copies of the kernels (with and without fused multiply-adds)
                 for got in [d.poly.eval::<false>(k, t), d.poly.eval::<true>(k, t)] {
-                    for i in 0..MAXK {
+                    for i in 0..WIDTH {
                         let w = if i <= p { want[i] } else { 0.0 };
                         if exact || i > p {
                             prop_assert_eq!(got[i].to_bits(), w.to_bits(), "t = {} (a knot), i = {}", t, i);
