@@ -193,11 +193,11 @@ impl TensorSpline {
         ];
         for d in 0..ndir {
             let pre = dir_prefix(ndir, d);
-            crate::limits::check_degree(&pre, degree[d] as i64)?;
+            crate::limits::check_degree(pre, degree[d] as i64)?;
             if closed[d] {
-                validate_periodic(&pre, knots[d], n[d], degree[d])?;
+                validate_periodic(pre, knots[d], n[d], degree[d])?;
             } else {
-                validate(&pre, knots[d], n[d], degree[d])?;
+                validate(pre, knots[d], n[d], degree[d])?;
             }
             dirs[d] = Direction::new(degree[d], knots[d].to_vec(), n[d], closed[d]);
         }
@@ -283,7 +283,7 @@ impl TensorSpline {
         if p < 0 {
             return Err(Error::NegativeDegree { dir, degree: p });
         }
-        crate::limits::check_degree(&dir, p)?;
+        crate::limits::check_degree(dir, p)?;
         if p >= n as i64 {
             return Err(Error::DegreeTooHigh {
                 dir,
@@ -296,9 +296,9 @@ impl TensorSpline {
         let knots = match knots {
             Some(k) => {
                 if closed {
-                    validate_periodic(&dir, k, n, p)?;
+                    validate_periodic(dir, k, n, p)?;
                 } else {
-                    validate(&dir, k, n, p)?;
+                    validate(dir, k, n, p)?;
                 }
                 k.to_vec()
             }

@@ -241,7 +241,7 @@ mod tests {
         fn span_lookup_equals_find_span(gaps in prop::collection::vec(0u8..4, 2..30), p in 0usize..5, fr in prop::collection::vec(0.0f64..=1.0, 1..50)) {
             let knots = gapped_knots(&gaps, p, 0.37, 1.0);
             let n = knots.len() - p - 1;
-            prop_assume!(n > p && crate::knots::validate("", &knots, n, p).is_ok());
+            prop_assume!(n > p && crate::knots::validate(crate::error::Dir::Bare, &knots, n, p).is_ok());
             let d = Direction::new(p, knots.clone(), n, false);
             let (lo, hi) = d.domain();
             let mut ts: Vec<f64> = fr.iter().map(|f| lo + f * (hi - lo)).collect();

@@ -141,12 +141,10 @@ impl PartialEq for TensorSpline {
     }
 }
 
-pub(crate) fn dir_prefix(ndir: usize, d: usize) -> String {
-    if ndir == 1 {
-        String::new()
-    } else {
-        format!("{}-direction ", DIRECTION_NAMES[d])
-    }
+/// Direction `d` of a spline with `ndir` directions, as messages name it
+/// ([`crate::error::Dir::of`]).
+pub(crate) fn dir_prefix(ndir: usize, d: usize) -> crate::error::Dir {
+    crate::error::Dir::of(ndir, d)
 }
 
 pub(crate) fn kind_name(ndir: usize) -> &'static str {
