@@ -716,15 +716,14 @@ pub enum Error {
         /// The invariant that failed.
         what: &'static str,
     },
-    /// The old catch-all, kept only for the sites in `tensor.rs` until they
-    /// move to the variants above (to be removed when tensor's sites move).
-    #[doc(hidden)]
-    #[error("{param} {message}")]
-    Invalid {
+    /// A scale that must be a positive power of two (a file's homogeneous
+    /// net carries the weights' scale, which is exact only as a power of two).
+    #[error("{param} must be a positive power of two, got {}", Num(*value))]
+    NotPowerOfTwo {
         /// Name of the argument.
-        param: String,
-        /// What is wrong with it.
-        message: String,
+        param: &'static str,
+        /// The value received.
+        value: f64,
     },
 }
 

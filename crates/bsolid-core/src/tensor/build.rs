@@ -21,9 +21,11 @@ impl TensorSpline {
     pub fn new(input: SplineInput<'_>) -> Result<Self> {
         let ndir = input.ndir;
         if !(1..=3).contains(&ndir) {
-            return Err(Error::Invalid {
+            return Err(Error::IndexRange {
                 param: "ndir".into(),
-                message: format!("must be 1, 2 or 3, got {ndir}"),
+                lo: 1,
+                hi: 3,
+                value: ndir as i64,
             });
         }
         for (what, len) in [
@@ -32,9 +34,11 @@ impl TensorSpline {
             ("closed", input.closed.len()),
         ] {
             if len != ndir {
-                return Err(Error::Invalid {
+                return Err(Error::PerDirection {
                     param: what.into(),
-                    message: format!("must have one entry per direction ({ndir}), got {len}"),
+                    item: "entry",
+                    ndir,
+                    got: len,
                 });
             }
         }
@@ -62,13 +66,11 @@ impl TensorSpline {
         }
         let count: usize = shape.iter().product();
         if input.control_points.len() != count {
-            return Err(Error::Invalid {
+            return Err(Error::DataLength {
                 param: "control_points".into(),
-                message: format!(
-                    "has {} values, but its shape {} needs {count}",
-                    input.control_points.len(),
-                    fmt_shape(shape)
-                ),
+                shape: shape.to_vec(),
+                expected: count,
+                got: input.control_points.len(),
             });
         }
         check_finite("control_points", input.control_points, shape)?;
@@ -85,9 +87,11 @@ impl TensorSpline {
                     });
                 }
                 if w.len() != net_shape.iter().product::<usize>() {
-                    return Err(Error::Invalid {
+                    return Err(Error::DataLength {
                         param: "weights".into(),
-                        message: "data does not match its shape".into(),
+                        shape: wshape.to_vec(),
+                        expected: net_shape.iter().product::<usize>(),
+                        got: w.len(),
                     });
                 }
                 if let Some(k) = w.iter().position(|&x| !(x > 0.0 && x.is_finite())) {
@@ -173,17 +177,31 @@ impl TensorSpline {
             || n.len() != ndir
             || closed.len() != ndir
         {
-            return Err(Error::Invalid {
-                param: "degree".into(),
-                message: format!(
-                    "needs 1 to 3 directions with knots, counts and closed flags each, got {ndir}"
-                ),
+            let got = [knots.len(), n.len(), closed.len()]
+                .into_iter()
+                .find(|&l| l != ndir)
+                .unwrap_or(ndir);
+            return Err(if (1..=3).contains(&ndir) {
+                Error::PerDirection {
+                    param: "knots, counts and closed flags".into(),
+                    item: "entry",
+                    ndir,
+                    got,
+                }
+            } else {
+                Error::IndexRange {
+                    param: "degree (one per direction)".into(),
+                    lo: 1,
+                    hi: 3,
+                    value: ndir as i64,
+                }
             });
         }
         if dim == 0 {
-            return Err(Error::Invalid {
+            return Err(Error::BelowMinimum {
                 param: "dim".into(),
-                message: "must be at least 1, got 0".into(),
+                min: 1,
+                value: 0,
             });
         }
         let mut dirs = [
@@ -205,9 +223,13 @@ impl TensorSpline {
         let shape: Vec<usize> = dirs.iter().map(|d| d.n_net()).collect();
         let expected = shape.iter().product::<usize>() * stride;
         if net.len() != expected {
-            return Err(Error::Invalid {
+            let mut with_stride = shape.clone();
+            with_stride.push(stride);
+            return Err(Error::DataLength {
                 param: "net".into(),
-                message: format!("must have {expected} values for net shape {shape:?} and stride {stride}, got {}", net.len()),
+                shape: with_stride,
+                expected,
+                got: net.len(),
             });
         }
         crate::error::check_finite("net", net, &[net.len()])?;
@@ -226,9 +248,9 @@ impl TensorSpline {
         }
         let e = wscale.log2();
         if !(wscale > 0.0 && wscale.is_finite() && e == e.round()) {
-            return Err(Error::Invalid {
-                param: "wscale".into(),
-                message: format!("must be a positive power of two, got {wscale}"),
+            return Err(Error::NotPowerOfTwo {
+                param: "weight_scale",
+                value: wscale,
             });
         }
         Ok(TensorSpline {
@@ -317,9 +339,9 @@ impl TensorSpline {
     /// rejected.
     pub(crate) fn build_net(&mut self) -> Result<()> {
         let Some(user) = self.user.get() else {
-            return Err(Error::Invalid {
-                param: "control_points".into(),
-                message: "missing (internal error)".into(),
+            return Err(Error::Internal {
+                op: "build_net",
+                what: "the user's control points are missing",
             });
         };
         let rational = user.weights.is_some();
@@ -369,12 +391,8 @@ impl TensorSpline {
                         || (rational && (!(w > 0.0) || lost()))
                     {
                         let shape: Vec<usize> = self.directions().iter().map(|d| d.n).collect();
-                        return Err(Error::Invalid {
-                            param: "weights".into(),
-                            message: format!(
-                                "and control points do not fit in float64 together: weight * point overflows or underflows, or the weight underflows, at {}",
-                                index_of(src, &shape)
-                            ),
+                        return Err(Error::WeightScale {
+                            at: index_of(src, &shape),
                         });
                     }
                 }

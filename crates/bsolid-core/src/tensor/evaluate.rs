@@ -14,12 +14,10 @@ impl TensorSpline {
     pub(super) fn check_params(&self, params: &[f64]) -> Result<()> {
         let nd = self.ndir;
         if !params.len().is_multiple_of(nd) {
-            return Err(Error::Invalid {
+            return Err(Error::ValuesPerPoint {
                 param: "params".into(),
-                message: format!(
-                    "must have {nd} values per point, got {} values",
-                    params.len()
-                ),
+                per: nd,
+                got: params.len(),
             });
         }
         let mut domains = [(0.0, 0.0); 3];
@@ -166,13 +164,9 @@ impl TensorSpline {
         match forced {
             None => Ok(Strategy::choose(self, set.request)),
             Some(k) if k.serves(self) => Ok(k),
-            Some(k) => Err(Error::Invalid {
-                param: "strategy".into(),
-                message: format!(
-                    "{k:?} does not serve degrees {:?} and stride {}",
-                    &self.degrees()[..self.ndir],
-                    self.stride
-                ),
+            Some(_) => Err(Error::Internal {
+                op: "evaluate_with",
+                what: "the strategy forced does not serve this spline's degrees and stride",
             }),
         }
     }
@@ -289,13 +283,11 @@ impl TensorSpline {
         out: &mut [T],
     ) -> Result<()> {
         if grids.len() != self.ndir {
-            return Err(Error::Invalid {
+            return Err(Error::PerDirection {
                 param: "grid".into(),
-                message: format!(
-                    "needs one parameter array per direction ({}), got {}",
-                    self.ndir,
-                    grids.len()
-                ),
+                item: "parameter array",
+                ndir: self.ndir,
+                got: grids.len(),
             });
         }
         let m = match deriv {
@@ -351,9 +343,11 @@ impl TensorSpline {
         if out.len() == len {
             Ok(())
         } else {
-            Err(Error::Invalid {
+            Err(Error::DataLength {
                 param: "out".into(),
-                message: format!("must have {len} values, got {}", out.len()),
+                shape: vec![len],
+                expected: len,
+                got: out.len(),
             })
         }
     }
