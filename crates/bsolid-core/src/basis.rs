@@ -90,7 +90,7 @@ pub fn basis_funs_inv(
 }
 
 /// [`basis_funs_inv`] into a fixed array of `M > degree` values: everything on
-/// the stack, for the stack-array kernels (degrees up to [`STACK_MAX_DEGREE`]).
+/// the stack, for the stack-array kernels (degrees up to `tensor::STACK_MAX_DEGREE`).
 #[inline(always)]
 pub fn basis_funs_fixed<const M: usize>(
     knots: &[f64],

@@ -10,6 +10,16 @@
 //! homogeneous form `(w P, w)` over the wrapped net of a closed direction
 //! (`n + degree` points, the first `degree` repeated at the end). Polynomial
 //! splines skip the weight coordinate.
+//!
+//! Evaluation is one evaluator: each call ([`evaluate`](TensorSpline::evaluate),
+//! [`jacobian`](TensorSpline::jacobian), [`derivative`](TensorSpline::derivative),
+//! [`evaluate_grid`](TensorSpline::evaluate_grid) and their `_into` forms,
+//! in `evaluate.rs`) chooses its kernels once, a [`Strategy`] (`strategy.rs`:
+//! the power form, the stack-array recurrence or the heap recurrence, in
+//! `power_form.rs`, `stack.rs` and `heap.rs`) from the degrees, the stride
+//! and the request, against the three limits below; scattered points run it
+//! by chunks (`scattered.rs`), grids by the separable method (`grid.rs`);
+//! every rational result leaves through one projection (`project.rs`).
 
 use std::sync::OnceLock;
 
