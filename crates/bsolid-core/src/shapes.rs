@@ -219,6 +219,30 @@ pub fn cylinder(
     )
 }
 
+/// The rule of a tube about an axis (the torus, the helix):
+/// `0 <= inner_tube_radius < tube_radius < radius`, all finite, the outer two positive.
+fn tube_radii(radius: f64, tube_radius: f64, inner_tube_radius: f64) -> Result<()> {
+    positive("radius", radius)?;
+    positive("tube_radius", tube_radius)?;
+    if !(tube_radius < radius) {
+        return Err(Error::NotSmaller {
+            param: "tube_radius",
+            bound_param: "radius",
+            bound: radius,
+            value: tube_radius,
+        });
+    }
+    if !(inner_tube_radius >= 0.0 && inner_tube_radius < tube_radius) {
+        return Err(Error::InnerRadius {
+            param: "inner_tube_radius",
+            outer_param: "tube_radius",
+            outer: tube_radius,
+            value: inner_tube_radius,
+        });
+    }
+    Ok(())
+}
+
 /// A torus about the z axis with tube centre radius `major` and tube radius
 /// `minor` (a hollow tube when `inner_minor > 0`), swept by `angle`.
 /// u radial in the tube (degree 1), v around the tube (closed circle, from the
@@ -227,24 +251,7 @@ pub fn cylinder(
 /// # Errors
 /// `0 <= inner_minor < minor < major` broken, or a bad angle.
 pub fn torus(major: f64, minor: f64, inner_minor: f64, angle: f64) -> Result<TensorSpline> {
-    positive("radius", major)?;
-    positive("tube_radius", minor)?;
-    if !(minor < major) {
-        return Err(Error::NotSmaller {
-            param: "tube_radius",
-            bound_param: "radius",
-            bound: major,
-            value: minor,
-        });
-    }
-    if !(inner_minor >= 0.0 && inner_minor < minor) {
-        return Err(Error::InnerRadius {
-            param: "inner_tube_radius",
-            outer_param: "tube_radius",
-            outer: minor,
-            value: inner_minor,
-        });
-    }
+    tube_radii(major, minor, inner_minor)?;
     let tube = unit_arc(TAU)?;
     let turn = unit_arc(angle)?;
     // the tube circle's control points in the (radial, z) half-plane
@@ -931,27 +938,10 @@ pub fn helix(
     turns: f64,
     tolerance: f64,
 ) -> Result<(TensorSpline, f64)> {
-    positive("radius", radius)?;
-    positive("tube_radius", tube_radius)?;
+    tube_radii(radius, tube_radius, inner_tube_radius)?;
     positive("turns", turns)?;
     positive("tolerance", tolerance)?;
     check_finite("pitch", &[pitch], &[1])?;
-    if !(tube_radius < radius) {
-        return Err(Error::NotSmaller {
-            param: "tube_radius",
-            bound_param: "radius",
-            bound: radius,
-            value: tube_radius,
-        });
-    }
-    if !(inner_tube_radius >= 0.0 && inner_tube_radius < tube_radius) {
-        return Err(Error::InnerRadius {
-            param: "inner_tube_radius",
-            outer_param: "tube_radius",
-            outer: tube_radius,
-            value: inner_tube_radius,
-        });
-    }
     let tube = unit_arc(TAU)?;
     let nv = tube.xy.len();
     let total = TAU * turns;
