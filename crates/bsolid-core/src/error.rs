@@ -835,7 +835,27 @@ pub(crate) fn index_of(flat: usize, shape: &[usize]) -> String {
 }
 
 /// Checks that every value is finite; names the first one that is not.
+/// Whether every value is finite, in one branch-free pass that vectorises:
+/// `x * 0` is `+-0` for a finite `x` and NaN otherwise, and eight running
+/// sums of those (independent lanes, so no reordering is needed) stay 0 until
+/// a NaN enters them. The short-circuiting `iter().all(is_finite)` is a
+/// branch per value; this was 16 % of refining a 20^3 solid.
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let mut chunks = values.chunks_exact(8);
+    for c in &mut chunks {
+        for k in 0..8 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
+    acc.iter().sum::<f64>() + tail == 0.0
+}
+
 pub(crate) fn check_finite(param: &str, values: &[f64], shape: &[usize]) -> Result<()> {
+    if all_finite(values) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(k) => Err(Error::NonFinite {
@@ -849,6 +869,23 @@ pub(crate) fn check_finite(param: &str, values: &[f64], shape: &[usize]) -> Resu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_finite_finds_every_non_finite_value() {
+        for n in [0usize, 1, 7, 8, 9, 31] {
+            let mut v: Vec<f64> = (0..n).map(|i| i as f64 * 1e300 - 3e300).collect();
+            assert!(all_finite(&v));
+            for k in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let keep = v[k];
+                    v[k] = bad;
+                    assert!(!all_finite(&v), "n = {n}, k = {k}, {bad}");
+                    v[k] = keep;
+                }
+            }
+        }
+        assert!(all_finite(&[f64::MAX, -f64::MAX, f64::MIN_POSITIVE, -0.0, 5e-324]));
+    }
 
     #[test]
     fn index_formatting_is_c_order() {

@@ -247,7 +247,7 @@ impl TensorSpline {
         // combinations of finite points overflow only in extreme cases; the net
         // shows it (a branch-free pass, searched again only when something is wrong)
         let c = self.stride;
-        if !net.iter().fold(true, |ok, x| ok & x.is_finite()) {
+        if !crate::error::all_finite(&net) {
             let k = net.iter().position(|x| !x.is_finite()).unwrap_or(0);
             // the net point's index, wrapped back onto the user's net
             let at = k / c;
