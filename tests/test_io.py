@@ -239,7 +239,7 @@ def test_a_stale_net_gives_way_to_edited_points(tmp_path):
     path.write_text(json.dumps(doc))
     back = bsolid.load(path)
     assert back.control_points[0, 0, 0, 0] == s.control_points[0, 0, 0, 0] + 0.5
-    for edit, match in [(lambda h: h.update(net=h["net"][:-1]), r"items\[0\]\.homogeneous: .*net must have"),
+    for edit, match in [(lambda h: h.update(net=h["net"][:-1]), r"items\[0\]\.homogeneous: net has 2399 values, but its shape \(5, 12, 10, 4\) needs 2400"),
                         (lambda h: h.update(weight_scale=3.0), r"items\[0\]\.homogeneous: .*power of two"),
                         (lambda h: h["net"].__setitem__(0, "1"), r"items\[0\]\.homogeneous\.net\[0\] must be a number, got a string"),
                         (lambda h: h.update(weight_scale=True), r"items\[0\]\.homogeneous\.weight_scale must be a number, got a boolean")]:

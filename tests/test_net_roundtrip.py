@@ -46,7 +46,7 @@ def test_a_spline_from_control_points_pickles_its_points():
 
 
 @pytest.mark.parametrize("change, message", [
-    (lambda st: st.update(net=st["net"][:-1]), "net must have"),
+    (lambda st: st.update(net=st["net"][:-1]), r"net has 1199 values, but its shape \(3, 10, 10, 4\) needs 1200"),
     (lambda st: st.update(weight_scale=3.0), "power of two"),
     (lambda st: st["net"].__setitem__(3, -1.0), "weights must be positive"),
     (lambda st: st["net"].__setitem__(0, np.nan), "net must be finite"),
