@@ -270,7 +270,7 @@ def run(quick=False, only_bsolid=False):
         add(case, "scipy NdBSpline", median_time(lambda: f(xd), repeat=3))
 
     # (C) knot insertion, 10 per direction
-    # sorted, as a user passes them (unsorted knots double splipy's time)
+    # sorted, as a user passes them (benchmarks/notes.md: splipy's time with them unsorted)
     new = np.sort(rng.uniform(0.05, 0.95, 10))
     case = f"C insert 10 knots per direction, {s.shape[0]}^3 cubic NURBS"
 
