@@ -1,0 +1,71 @@
+"""Scale (docs/scale.md): an N^3 grid of the 20^3 cubic NURBS solid of
+benchmarks/run.py written to zarr with bsolid.dask, against the in-memory
+kernel's rate and the disk's write rate measured in the same run; peak
+memory of each job measured in a child process (VmHWM).
+
+    .venv/bin/python benchmarks/scale.py [N] [CHUNK] [DIR]
+"""
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+CHILD = r"""
+import json, os, sys, time, resource
+import numpy as np
+sys.path.insert(0, {here!r})
+import run as R
+s = R.cubic_nurbs(20)
+n, chunk, path, job = {n}, {chunk}, {path!r}, {job!r}
+g = np.linspace(0, 1, n)
+t0 = time.perf_counter()
+if job == "memory":
+    x = s.evaluate_grid(g[:chunk], g, g)          # one slab in memory: the kernel's rate
+    pts = x.shape[0] * x.shape[1] * x.shape[2]
+elif job == "disk":
+    a = np.ones((chunk, n, n, 3))                  # the same bytes as one slab, written and synced
+    with open(path, "wb") as f:
+        for _ in range(max(1, n // chunk)):
+            a.tofile(f)
+        f.flush(); os.fsync(f.fileno())
+    pts = max(1, n // chunk) * chunk * n * n
+else:
+    import dask, zarr
+    import bsolid.dask as bd
+    X = bd.evaluate_grid(s, g, g, g, chunks=chunk)
+    with dask.config.set(scheduler="threads", num_workers=2):
+        bd.to_zarr(X, path, overwrite=True, compressors=None)   # uncompressed: float grids compress poorly
+    pts = n ** 3
+dt = time.perf_counter() - t0
+with open("/proc/self/status") as f:
+    hwm = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
+print(json.dumps({{"job": job, "points": pts, "seconds": dt, "rate": pts / dt, "peak_bytes": hwm}}))
+"""
+
+
+def child(n, chunk, path, job):
+    code = CHILD.format(here=HERE, n=n, chunk=chunk, path=path, job=job)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv):
+    n = int(argv[1]) if len(argv) > 1 else 400
+    chunk = int(argv[2]) if len(argv) > 2 else 100
+    where = argv[3] if len(argv) > 3 else tempfile.mkdtemp(prefix="bsolid-scale-")
+    res = {job: child(n, chunk, os.path.join(where, f"{job}.out"), job) for job in ("memory", "disk", "zarr")}
+    out_bytes = n ** 3 * 3 * 8
+    print(f"{n}^3 grid ({out_bytes / 1e9:.2f} GB of float64), chunks {chunk}^3, 2 threads")
+    for job, r in res.items():
+        print(f"  {job:6s}: {r['rate'] / 1e6:8.1f} M points/s, {r['seconds']:7.2f} s, peak {r['peak_bytes'] / 1e6:8.1f} MB")
+    slower = min(res["memory"]["rate"], res["disk"]["rate"])
+    print(f"  zarr at {slower / res['zarr']['rate']:.2f} x the time of the slower of the kernel and the disk")
+
+
+if __name__ == "__main__":
+    main(sys.argv)

@@ -1,0 +1,293 @@
+"""Chunked, lazy evaluation with Dask: grids and point sets larger than memory,
+on threads or on a ``dask.distributed`` cluster, written to zarr.
+
+Every block is one call of the core on that block (the same kernel as the
+in-memory call), so the results equal the in-memory ones bit for bit, for
+any chunking. The spline travels to the workers by pickle (its control net,
+knots and weights: a few kilobytes for a typical solid). Parameters are
+checked before any work starts, so a parameter outside the domain is the
+same ``ValueError``, with the same message, as in memory.
+
+Needs the extra ``bsolid[dask]`` (dask[array], distributed, zarr).
+
+>>> import numpy as np
+>>> import bsolid.dask as bd
+>>> from bsolid import shapes
+>>> t = shapes.torus()
+>>> u = v = w = np.linspace(0, 1, 30)
+>>> X = bd.evaluate_grid(t, u, v, w, chunks=(10, 15, 30))
+>>> X
+dask.array<..., shape=(30, 30, 30, 3), dtype=float64, chunksize=(10, 15, 30, 3), chunktype=numpy.ndarray>
+>>> np.array_equal(X.compute(), t.evaluate_grid(u, v, w))
+True
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import warnings
+from typing import NamedTuple
+
+import numpy as np
+
+from ._convert import as_float_array
+from ._extras import require
+from .splines import BSplineCurve, BSplineSolid, BSplineSurface
+
+__all__ = ["evaluate_grid", "evaluate", "jacobian_determinant_grid", "voxelize", "to_zarr", "Voxels"]
+
+_NAMES = "uvw"
+
+
+def _da(what):
+    return require("dask.array", "dask", what)
+
+
+def _spline(s, kinds=(BSplineCurve, BSplineSurface, BSplineSolid), name="spline"):
+    if not isinstance(s, kinds):
+        raise TypeError(f"{name} must be a {' or '.join(k.__name__ for k in kinds)}, got {type(s).__name__}")
+    return s
+
+
+def _chunk_sizes(chunks, shape, name="chunks"):
+    """``chunks`` as dask's normalised tuple of tuples, after the rule: one
+    positive integer for every axis, one per axis, or one tuple of positive
+    integers per axis that sums to the axis' length."""
+    nd = len(shape)
+    items = [chunks] * nd if isinstance(chunks, (int, np.integer)) and not isinstance(chunks, bool) else chunks
+    if not isinstance(items, (list, tuple)) or len(items) != nd:
+        raise ValueError(f"{name} must be a positive integer or one per axis ({nd}), got {chunks!r}")
+    out = []
+    for a, (c, n) in enumerate(zip(items, shape)):
+        sizes = [c] if isinstance(c, (int, np.integer)) and not isinstance(c, bool) else c
+        if not isinstance(sizes, (list, tuple)) or not sizes or not all(
+            isinstance(x, (int, np.integer)) and not isinstance(x, bool) and x >= 1 for x in sizes
+        ):
+            raise ValueError(f"{name}[{a}] must be a positive integer or a tuple of them, got {c!r}")
+        if len(sizes) == 1:
+            k = int(sizes[0])
+            out.append(tuple([k] * (n // k) + ([n % k] if n % k else [])) or (0,))
+        else:
+            if sum(sizes) != n:
+                raise ValueError(f"{name}[{a}] must sum to the axis length {n}, got {tuple(sizes)} (sum {sum(sizes)})")
+            out.append(tuple(int(x) for x in sizes))
+    return tuple(out)
+
+
+def _grids(spline, grids):
+    nd = spline._NDIR
+    if len(grids) != nd:
+        raise TypeError(f"a {type(spline).__name__} takes {nd} parameter array(s), got {len(grids)}")
+    arrs = []
+    for d, g in enumerate(grids):
+        a = as_float_array(g, _NAMES[d])
+        if a.ndim != 1:
+            raise ValueError(f"{_NAMES[d]} must be a 1-D array of parameters, got shape {a.shape}")
+        arrs.append(a)
+    return arrs
+
+
+def _check_grid(spline, arrs, deriv):
+    """The in-memory call's own checks, on a thin grid per direction (all of
+    one direction's values, one of the others'): the same ValueError and
+    message as ``spline.evaluate_grid`` before any block runs."""
+    if any(len(a) == 0 for a in arrs):
+        spline.evaluate_grid(*arrs, deriv=deriv)
+        return
+    for d in range(len(arrs)):
+        spline.evaluate_grid(*[a if e == d else a[:1] for e, a in enumerate(arrs)], deriv=deriv)
+
+
+def _blockwise(da, *args, **kwargs):
+    """``da.blockwise`` for a tensor grid: its blocks are the products of the
+    1-D blocks, so dask's warning about the growing number of chunks is the
+    point here, not a problem."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", da.PerformanceWarning)
+        return da.blockwise(*args, **kwargs)
+
+
+def _grid_block(*blocks, spline, deriv):
+    return spline.evaluate_grid(*blocks, deriv=deriv)
+
+
+def evaluate_grid(spline, *grids, chunks, deriv=None):
+    """The spline (or one mixed derivative) on the tensor grid of 1-D
+    parameter arrays, as a lazy dask array of shape ``(len(u), [len(v),
+    [len(w),]] dim)``, chunked along the parameter axes by ``chunks`` (one
+    positive integer, one per axis, or explicit block sizes per axis).
+
+    Each block is ``spline.evaluate_grid`` on its slices of the grids, so the
+    result equals the in-memory one bit for bit."""
+    da = _da("bsolid.dask.evaluate_grid")
+    _spline(spline)
+    arrs = _grids(spline, grids)
+    sizes = _chunk_sizes(chunks, [len(a) for a in arrs])
+    _check_grid(spline, arrs, deriv)
+    nd = spline._NDIR
+    axes = "ijk"[:nd]
+    args = []
+    for d, a in enumerate(arrs):
+        args += [da.from_array(a, chunks=(sizes[d],)), axes[d]]
+    return _blockwise(da, _grid_block, axes + "c", *args, new_axes={"c": spline.dim}, dtype=np.float64,
+                        spline=spline, deriv=None if deriv is None else spline._deriv(deriv), concatenate=True)
+
+
+_AT_PARAMS = re.compile(r"at params\[(\d+)")
+
+
+def _points_block(block, kind, spline, block_info=None):
+    offset = block_info[0]["array-location"][0][0] if block_info else 0
+    try:
+        if kind == "evaluate":
+            return spline.evaluate(block)
+        return spline.jacobian_determinant(block)
+    except ValueError as exc:
+        # the message names the row in the whole array, as in memory
+        msg = _AT_PARAMS.sub(lambda m: f"at params[{int(m.group(1)) + offset}", str(exc))
+        raise ValueError(msg) from None
+
+
+def evaluate(spline, params, chunks=None):
+    """The spline at rows of parameters: ``params`` a dask array (or array
+    like) of shape (N, ndir), chunked by rows (``chunks`` rows per block, or
+    the array's own chunks); a lazy (N, dim) dask array. A parameter outside
+    the domain raises, when computed, the in-memory ``ValueError`` with the
+    same message (the row counted in the whole array)."""
+    da = _da("bsolid.dask.evaluate")
+    _spline(spline)
+    p = _rows(da, spline, params, chunks)
+    return p.map_blocks(_points_block, "evaluate", spline=spline, chunks=(p.chunks[0], (spline.dim,)), dtype=np.float64)
+
+
+def _rows(da, spline, params, chunks):
+    nd = spline._NDIR
+    if not isinstance(params, da.Array):
+        params = da.from_array(as_float_array(params, "params"), chunks=chunks or "auto")
+    elif params.dtype != np.float64:
+        raise ValueError(f"params must be a float64 dask array, got dtype {params.dtype}")
+    if params.ndim != 2 or params.shape[1] != nd:
+        raise ValueError(f"params must have shape (N, {nd}) for a {type(spline).__name__}, got shape {params.shape}")
+    if chunks is not None:
+        rows = _chunk_sizes([chunks, nd], params.shape, "chunks")[0]
+        params = params.rechunk((rows, nd))
+    return params.rechunk({1: -1})
+
+
+def _det_block(gu, gv, gw, solid):
+    u, v, w = np.meshgrid(gu, gv, gw, indexing="ij")
+    p = np.stack([u.ravel(), v.ravel(), w.ravel()], axis=-1)
+    return solid.jacobian_determinant(p).reshape(u.shape)
+
+
+def jacobian_determinant_grid(solid, u, v, w, *, chunks):
+    """``det J`` of a solid on the tensor grid of ``u``, ``v``, ``w``, a lazy
+    (len(u), len(v), len(w)) dask array: the validity of a solid too large to
+    sample in memory. Each block is ``solid.jacobian_determinant`` on its
+    points, so it equals the in-memory values bit for bit."""
+    da = _da("bsolid.dask.jacobian_determinant_grid")
+    _spline(solid, (BSplineSolid,), "solid")
+    arrs = _grids(solid, (u, v, w))
+    sizes = _chunk_sizes(chunks, [len(a) for a in arrs])
+    _check_grid(solid, arrs, None)
+    args = []
+    for d, a in enumerate(arrs):
+        args += [da.from_array(a, chunks=(sizes[d],)), "ijk"[d]]
+    return _blockwise(da, _det_block, "ijk", *args, dtype=np.float64, solid=solid, concatenate=True)
+
+
+class Voxels(NamedTuple):
+    """What :func:`voxelize` returns: ``occupancy`` (a lazy boolean dask array,
+    True where the voxel's centre is inside the solid), the world position of
+    the first voxel's centre ``origin`` and the voxel size ``pitch`` (3 each):
+    voxel ``(i, j, k)`` is centred at ``origin + (i, j, k) * pitch``."""
+
+    occupancy: object
+    origin: np.ndarray
+    pitch: np.ndarray
+
+
+def _cell_boxes(solid):
+    """Axis-aligned boxes that cover the solid, one per knot-span cell: the
+    box of the cell's control points (a NURBS cell lies in the convex hull of
+    its control points when the weights are positive). Closed directions are
+    opened first (the same geometry)."""
+    s = solid.clamped()
+    pts = np.asarray(s.control_points)
+    ranges = []
+    for d in range(3):
+        p, k = s.degree[d], np.asarray(s.knots[d])
+        spans = [i for i in range(p, len(k) - p - 1) if k[i] < k[i + 1]]
+        ranges.append([(i - p, i + 1) for i in spans])
+    boxes = []
+    for a0, a1 in ranges[0]:
+        for b0, b1 in ranges[1]:
+            for c0, c1 in ranges[2]:
+                q = pts[a0:a1, b0:b1, c0:c1].reshape(-1, 3)
+                boxes.append((q.min(axis=0), q.max(axis=0)))
+    lo = np.array([b[0] for b in boxes])
+    hi = np.array([b[1] for b in boxes])
+    return lo, hi
+
+
+def _voxel_block(ix, iy, iz, solid, origin, pitch, lo, hi, tol):
+    x, y, z = np.meshgrid(origin[0] + ix * pitch[0], origin[1] + iy * pitch[1], origin[2] + iz * pitch[2], indexing="ij")
+    pts = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=-1)
+    out = np.zeros(len(pts), dtype=bool)
+    # the bounding-box test first: only points in some cell's box are inverted
+    near = np.zeros(len(pts), dtype=bool)
+    for k in range(len(lo)):
+        near |= np.all((pts >= lo[k]) & (pts <= hi[k]), axis=1)
+    if near.any():
+        out[near] = solid.invert(pts[near], tol).converged
+    return out.reshape(x.shape)
+
+
+def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
+    """Occupancy of the solid on a world-space grid of voxel centres over its
+    control net's bounding box: ``pitch`` (one size, or one per axis) or
+    ``shape`` (the number of voxels per axis), one of them. A voxel is inside
+    when the inversion of its centre converges (the parameters are always in
+    the domain); only centres inside the box of some knot-span cell's control
+    points are inverted. Returns :class:`Voxels` with a lazy boolean array."""
+    da = _da("bsolid.dask.voxelize")
+    _spline(solid, (BSplineSolid,), "solid")
+    if solid.dim != 3:
+        raise ValueError(f"solid must be in 3-D space to voxelize, got dim {solid.dim}")
+    if (pitch is None) == (shape is None):
+        raise ValueError("voxelize needs exactly one of pitch= or shape=")
+    pts = np.asarray(solid.control_points).reshape(-1, 3)
+    box_lo, box_hi = pts.min(axis=0), pts.max(axis=0)
+    extent = box_hi - box_lo
+    if shape is not None:
+        n = np.broadcast_to(np.asarray(shape, dtype=object), (3,))
+        if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1 for v in n):
+            raise ValueError(f"shape must be a positive integer or 3 of them, got {shape!r}")
+        n = np.array([int(v) for v in n])
+        step = np.where(extent > 0, extent / n, 1.0)
+    else:
+        step = np.broadcast_to(as_float_array(pitch, "pitch"), (3,)).astype(float)
+        if not (np.isfinite(step).all() and (step > 0).all()):
+            raise ValueError(f"pitch must be positive and finite, got {pitch!r}")
+        n = np.maximum(1, np.ceil(extent / step).astype(np.int64))
+    sizes = _chunk_sizes(chunks, [int(v) for v in n])
+    origin = box_lo + step / 2
+    lo, hi = _cell_boxes(solid)
+    args = []
+    for d in range(3):
+        args += [da.arange(int(n[d]), chunks=(sizes[d],)), "ijk"[d]]
+    occ = _blockwise(da, _voxel_block, "ijk", *args, dtype=bool, solid=solid, origin=origin, pitch=step,
+                       lo=lo, hi=hi, tol=tol, concatenate=True)
+    return Voxels(occ, origin, step)
+
+
+def to_zarr(x, path, *, overwrite=False, **kwargs):
+    """Write a dask array to a zarr store at ``path`` block by block (dask's
+    ``to_zarr``: at most a few blocks in memory at once). An existing path is
+    refused unless ``overwrite=True``, before any work."""
+    _da("bsolid.dask.to_zarr")
+    require("zarr", "dask", "bsolid.dask.to_zarr")
+    if os.path.exists(path) and not overwrite:
+        raise ValueError(f"path {str(path)!r} exists; pass overwrite=True to replace it")
+    return x.to_zarr(os.fspath(path), overwrite=overwrite, **kwargs)

@@ -1,0 +1,146 @@
+"""bsolid.dask (issue 16): chunked results equal the in-memory ones bit for
+bit, for regular and irregular chunks, on the threaded scheduler and on a
+LocalCluster of 2 worker processes; errors are the in-memory ValueErrors;
+bad chunks and zarr paths are refused before any work."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+dask = pytest.importorskip("dask")
+da = pytest.importorskip("dask.array")
+
+import bsolid  # noqa: E402
+import bsolid.dask as bd  # noqa: E402
+from bsolid import paper, shapes  # noqa: E402
+
+SOLIDS = {"torus": shapes.torus, "nurbs": paper.nurbs_example, "refined": lambda: shapes.sphere().refine(u=[0.3], w=[0.1, 0.7])}
+CHUNKS = [(7, 5, 9), 4, ((3, 10, 4), (1, 16), (17,))]
+
+
+@pytest.mark.parametrize("chunks", CHUNKS, ids=["regular", "one-int", "irregular"])
+@pytest.mark.parametrize("name", SOLIDS)
+def test_grid_equals_the_in_memory_grid_bit_for_bit(name, chunks):
+    s = SOLIDS[name]()
+    u, v, w = np.linspace(0, 1, 17), np.linspace(0, 1, 17) ** 2, np.sqrt(np.linspace(0, 1, 17))
+    with dask.config.set(scheduler="threads"):
+        X = bd.evaluate_grid(s, u, v, w, chunks=chunks)
+        assert X.shape == (17, 17, 17, 3)
+        assert X.compute().tobytes() == s.evaluate_grid(u, v, w).tobytes()
+        D = bd.evaluate_grid(s, u, v, w, chunks=chunks, deriv=(1, 0, 1))
+        assert D.compute().tobytes() == s.evaluate_grid(u, v, w, deriv=(1, 0, 1)).tobytes()
+        J = bd.jacobian_determinant_grid(s, u, v, w, chunks=chunks)
+        U, V, W = np.meshgrid(u, v, w, indexing="ij")
+        ref = s.jacobian_determinant(np.stack([U, V, W], axis=-1))
+        assert J.compute().tobytes() == ref.tobytes()
+
+
+def test_curves_and_surfaces_too():
+    c = paper.curve_3d()
+    t = np.linspace(0, 1, 50)
+    assert bd.evaluate_grid(c, t, chunks=7).compute().tobytes() == c.evaluate_grid(t).tobytes()
+    surf = paper.random_surface(seed=0)
+    assert bd.evaluate_grid(surf, t, t[:20], chunks=(9, 20)).compute().tobytes() == surf.evaluate_grid(t, t[:20]).tobytes()
+
+
+def test_scattered_points_from_a_chunked_array():
+    s = shapes.torus()
+    x = np.random.default_rng(0).uniform(size=(1000, 3))
+    for P in (da.from_array(x, chunks=(137, 3)), x):
+        Y = bd.evaluate(s, P, chunks=250 if P is x else None)
+        assert Y.shape == (1000, 3)
+        assert Y.compute(scheduler="threads").tobytes() == s.evaluate(x).tobytes()
+
+
+def test_errors_are_the_in_memory_errors():
+    s = shapes.torus()
+    u = np.linspace(0, 1, 10)
+    bad = np.r_[u, 1.5]
+    with pytest.raises(ValueError) as want:
+        s.evaluate_grid(u, bad, u)
+    with pytest.raises(ValueError) as got:
+        bd.evaluate_grid(s, u, bad, u, chunks=4)  # before any work: the graph is not even built
+    assert str(got.value) == str(want.value)
+    x = np.random.default_rng(1).uniform(size=(300, 3))
+    x[211, 1] = 2.0
+    with pytest.raises(ValueError) as want:
+        s.evaluate(x)
+    with pytest.raises(ValueError) as got:
+        bd.evaluate(s, da.from_array(x, chunks=(50, 3))).compute(scheduler="threads")
+    assert str(got.value) == str(want.value) == "v = 2 at params[211, 1] is outside the v-direction domain [0, 1]"
+
+
+@pytest.mark.parametrize("chunks, match", [
+    (0, r"chunks\[0\] must be a positive integer"),
+    ((4, -1, 4), r"chunks\[1\] must be a positive integer"),
+    ((4, 4), r"chunks must be a positive integer or one per axis \(3\)"),
+    ((4, 4, 2.5), r"chunks\[2\] must be a positive integer"),
+    (((3, 3), 4, 4), r"chunks\[0\] must sum to the axis length 10, got \(3, 3\)"),
+    (True, r"chunks must be a positive integer or one per axis"),
+])
+def test_bad_chunks_are_refused(chunks, match):
+    u = np.linspace(0, 1, 10)
+    with pytest.raises(ValueError, match=match):
+        bd.evaluate_grid(shapes.torus(), u, u, u, chunks=chunks)
+
+
+def test_zarr_round_trip_and_existing_paths(tmp_path):
+    zarr = pytest.importorskip("zarr")
+    s = paper.nurbs_example()
+    g = np.linspace(0, 1, 21)
+    X = bd.evaluate_grid(s, g, g, g, chunks=8)
+    path = tmp_path / "grid.zarr"
+    bd.to_zarr(X, path)
+    assert np.asarray(zarr.open(str(path), mode="r")).tobytes() == s.evaluate_grid(g, g, g).tobytes()
+    with pytest.raises(ValueError, match=r"grid\.zarr' exists; pass overwrite=True to replace it"):
+        bd.to_zarr(X, path)
+    bd.to_zarr(X * 2, path, overwrite=True)
+    assert np.array_equal(np.asarray(zarr.open(str(path), mode="r")), 2 * s.evaluate_grid(g, g, g))
+
+
+def test_the_spline_pickles_compactly_and_exactly():
+    s = shapes.torus().refine(u=[0.4])
+    data = pickle.dumps(s)
+    back = pickle.loads(data)
+    x = np.random.default_rng(2).uniform(size=(200, 3))
+    assert back.evaluate(x).tobytes() == s.evaluate(x).tobytes()
+    net_bytes = np.asarray(s.control_points).nbytes + np.asarray(s.weights).nbytes
+    assert len(data) < 3 * net_bytes + 4096
+
+
+def test_voxelize_marks_the_inside():
+    t = shapes.torus()  # radius 2, tube 1, about z
+    vox = bd.voxelize(t, shape=(24, 24, 8), chunks=(12, 8, 8))
+    occ = vox.occupancy.compute(scheduler="threads")
+    assert occ.shape == (24, 24, 8) and occ.dtype == bool
+    i, j, k = np.meshgrid(np.arange(24), np.arange(24), np.arange(8), indexing="ij")
+    c = vox.origin + np.stack([i, j, k], axis=-1) * vox.pitch
+    rho = np.hypot(np.hypot(c[..., 0], c[..., 1]) - 2.0, c[..., 2])
+    clear = np.abs(rho - 1.0) > 1e-9  # centres not on the surface
+    assert np.array_equal(occ[clear], (rho < 1.0)[clear])
+    assert 0 < occ.sum() < occ.size
+    with pytest.raises(ValueError, match="exactly one of pitch= or shape="):
+        bd.voxelize(t, chunks=4)
+    with pytest.raises(ValueError, match="pitch must be positive and finite"):
+        bd.voxelize(t, pitch=0.0, chunks=4)
+
+
+def test_a_local_cluster_of_two_processes_gives_the_same_bits():
+    distributed = pytest.importorskip("distributed")
+    s = paper.nurbs_example()
+    g = np.linspace(0, 1, 19)
+    x = np.random.default_rng(3).uniform(size=(500, 3))
+    bad = x.copy()
+    bad[377, 0] = -1.0
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        X = bd.evaluate_grid(s, g, g, g, chunks=(5, 19, 7))
+        assert client.compute(X).result().tobytes() == s.evaluate_grid(g, g, g).tobytes()
+        Y = bd.evaluate(s, da.from_array(x, chunks=(128, 3)))
+        assert client.compute(Y).result().tobytes() == s.evaluate(x).tobytes()
+        with pytest.raises(ValueError) as want:
+            s.evaluate(bad)
+        with pytest.raises(ValueError) as got:
+            client.compute(bd.evaluate(s, da.from_array(bad, chunks=(128, 3)))).result()
+        assert str(got.value) == str(want.value)
