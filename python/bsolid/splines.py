@@ -275,7 +275,7 @@ class _TensorProduct:
         p, lead = self._params(params)
         return self._s.jacobian(p).reshape(*lead, self.dim, self._NDIR)
 
-    def evaluate_grid(self, *grids, deriv=None) -> np.ndarray:
+    def evaluate_grid(self, *grids, deriv=None, out=None) -> np.ndarray:
         """Points (or one mixed derivative) on the tensor grid of 1-D parameter arrays.
 
         Evaluated by the separable method: one basis matrix per direction,
@@ -286,10 +286,20 @@ class _TensorProduct:
         *grids : ndir 1-D array_like
             Parameter values per direction.
         deriv : sequence of ndir ints, optional
+        out : ndarray, optional
+            Where to write the result: a C-contiguous, writable float64 array
+            of shape ``(len(grids[0]), ..., dim)``, for instance an
+            ``np.memmap`` for a grid that does not fit in memory. It is
+            written in blocks of rows of ``u``, in order (slab by slab), and
+            no memory is allocated for the result, so the size limit of
+            ``bsolid.set_limits`` does not apply to it. An array of another
+            shape or dtype, read-only or strided, is a ValueError before any
+            work.
 
         Returns
         -------
         ndarray, shape (len(grids[0]), ..., dim)
+            A new array, or ``out`` itself when given.
         """
         nd = self._NDIR
         if len(grids) != nd:
@@ -300,7 +310,7 @@ class _TensorProduct:
             if a.ndim != 1:
                 raise ValueError(f"{_NAMES[d]} must be a 1-D array of parameters, got shape {a.shape}")
             arrs.append(a)
-        return self._s.evaluate_grid(arrs, None if deriv is None else self._deriv(deriv))
+        return self._s.evaluate_grid(arrs, None if deriv is None else self._deriv(deriv), out)
 
     # ----- sampling and meshing -------------------------------------------
     def _counts(self, plot_points):
@@ -570,8 +580,8 @@ class BSplineCurve(_TensorProduct):
         (t,) = self._s.sample_parameters(self._counts(plot_points), ps)
         return self.evaluate(t)
 
-    def evaluate_grid(self, u, *, deriv=None):  # noqa: D102 - same as the base, one direction
-        return super().evaluate_grid(u, deriv=deriv)
+    def evaluate_grid(self, u, *, deriv=None, out=None):  # noqa: D102 - same as the base, one direction
+        return super().evaluate_grid(u, deriv=deriv, out=out)
 
     evaluate_grid.__doc__ = _TensorProduct.evaluate_grid.__doc__
 

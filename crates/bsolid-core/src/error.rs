@@ -687,7 +687,7 @@ pub enum Error {
         at: String,
     },
     /// A request whose size is above the limit of [`crate::limits`].
-    #[error("{param}: {what} would need {} bytes, above the limit of {limit} bytes (bsolid.set_limits(max_bytes=...) or BSOLID_MAX_BYTES raises it)", Num(*bytes))]
+    #[error("{param}: {what} would need {} bytes, above the limit of {limit} bytes (bsolid.set_limits(max_bytes=...) or BSOLID_MAX_BYTES raises it){advice}", Num(*bytes))]
     TooLarge {
         /// The user's argument that sets the size.
         param: String,
@@ -697,6 +697,9 @@ pub enum Error {
         bytes: f64,
         /// The limit in bytes.
         limit: usize,
+        /// What to do instead, appended to the message (empty, or
+        /// [`crate::limits::GRID_ADVICE`] for a grid's result).
+        advice: &'static str,
     },
     /// A long computation stopped at the user's request (Ctrl-C).
     #[error("interrupted")]
@@ -929,6 +932,7 @@ mod tests {
             what: "the result".into(),
             bytes: 1e20,
             limit: 1,
+            advice: "",
         };
         assert_eq!(too_large.kind(), ErrorKind::Input);
         assert_eq!(

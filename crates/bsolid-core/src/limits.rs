@@ -85,6 +85,44 @@ pub fn check_with(
     counts: &[usize],
     item: usize,
 ) -> Result<usize> {
+    check_advised(param, what, counts, item, "")
+}
+
+/// What a refused grid result suggests instead, appended to its message.
+pub const GRID_ADVICE: &str = "; evaluate_grid(..., out=np.memmap(...)) fills a file instead, \
+     or bsolid.dask.evaluate_grid computes it in chunks";
+
+/// Checks the result of a tensor grid, `shape` (the grid's lengths, then
+/// dim) float64 values, against the limit; the refusal names `u, v, w` and
+/// suggests [`GRID_ADVICE`]. The one rule for `evaluate_grid`'s result in
+/// Rust and Python; a user's `out=` array skips it (nothing is allocated for
+/// the result).
+///
+/// # Errors
+/// As [`check`].
+///
+/// # Examples
+/// ```
+/// use bsolid_core::limits::check_grid_result;
+/// let e = check_grid_result(&[1 << 20, 1 << 20, 1 << 20, 3]).unwrap_err();
+/// assert!(e.to_string().contains("out=np.memmap(...)"));
+/// ```
+pub fn check_grid_result(shape: &[usize]) -> Result<usize> {
+    let what = || {
+        let dims: Vec<String> = shape.iter().map(|s| s.to_string()).collect();
+        format!("the result ({} float64 values)", dims.join(" x "))
+    };
+    check_advised("u, v, w", what, shape, 8, GRID_ADVICE)
+}
+
+/// [`check_with`], the refusal ending in `advice`.
+fn check_advised(
+    param: &str,
+    what: impl FnOnce() -> String,
+    counts: &[usize],
+    item: usize,
+    advice: &'static str,
+) -> Result<usize> {
     let limit = max_bytes();
     match bytes_of(counts, item) {
         Some(b) if b <= limit => Ok(b),
@@ -93,6 +131,7 @@ pub fn check_with(
             what: what(),
             bytes: b.map_or(f64::INFINITY, |b| b as f64),
             limit,
+            advice,
         }),
     }
 }

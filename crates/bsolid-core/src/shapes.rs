@@ -993,6 +993,7 @@ pub fn helix(
                 what: format!("the helix ({sections} sections of {per_turn} per turn)"),
                 bytes: sections * per_section as f64,
                 limit: crate::limits::max_bytes(),
+                advice: "",
             });
         }
         let k = (sections as usize).max(4);

@@ -10,8 +10,8 @@
 use bsolid_core::error::ErrorKind;
 use bsolid_core::{basis, shapes, Error, SplineInput, TensorSpline};
 use numpy::{
-    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArray1,
+    PyReadonlyArrayDyn, PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -109,6 +109,61 @@ fn fill_new<'py>(
     })
     .map_err(value_error)?;
     Ok(arr)
+}
+
+/// `out` as a float64 array to write a result of `shape` into, or a
+/// ValueError for the first rule it breaks: an ndarray (a `numpy.memmap`
+/// is one), float64, writable, C-contiguous, of exactly `shape`.
+fn out_array<'py>(
+    out: &Bound<'py, PyAny>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let fmt = |s: &[usize]| match s {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            s.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let a = out.cast::<PyUntypedArray>().map_err(|_| {
+        PyValueError::new_err(format!(
+            "out must be a numpy array (or numpy.memmap), got {}",
+            out.get_type()
+                .name()
+                .map_or_else(|_| "?".into(), |n| n.to_string())
+        ))
+    })?;
+    let dtype = a.dtype();
+    if !dtype.is_equiv_to(&numpy::dtype::<f64>(out.py())) {
+        return Err(PyValueError::new_err(format!(
+            "out must have dtype float64, got {dtype}"
+        )));
+    }
+    if !a
+        .getattr("flags")?
+        .getattr("writeable")?
+        .extract::<bool>()?
+    {
+        return Err(PyValueError::new_err(
+            "out must be writable, got a read-only array",
+        ));
+    }
+    if !a.is_c_contiguous() {
+        return Err(PyValueError::new_err(
+            "out must be C-contiguous, got a strided view",
+        ));
+    }
+    if a.shape() != shape {
+        return Err(PyValueError::new_err(format!(
+            "out must have the grid's shape {} (len(u), ..., dim), got {}",
+            fmt(shape),
+            fmt(a.shape())
+        )));
+    }
+    Ok(a.cast::<PyArrayDyn<f64>>()?.clone())
 }
 
 fn to_array<'py>(
@@ -287,13 +342,16 @@ impl PyTensorSpline {
         )
     }
 
-    /// Points (or a derivative) on a tensor grid: an array (len(g0), ..., dim).
-    #[pyo3(signature = (grids, deriv=None))]
+    /// Points (or a derivative) on a tensor grid: an array (len(g0), ..., dim),
+    /// or written into `out` (a C-contiguous, writable float64 array of that
+    /// shape, a `numpy.memmap` included), which is returned.
+    #[pyo3(signature = (grids, deriv=None, out=None))]
     fn evaluate_grid<'py>(
         &self,
         py: Python<'py>,
         grids: Vec<PyReadonlyArray1<'py, f64>>,
         deriv: Option<Vec<i64>>,
+        out: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let slices = grids
             .iter()
@@ -304,9 +362,25 @@ impl PyTensorSpline {
             .collect::<PyResult<Vec<&[f64]>>>()?;
         let mut shape: Vec<usize> = slices.iter().map(|s| s.len()).collect();
         shape.push(self.inner.dim());
-        fill_new(py, "u, v, w", shape, |o| {
-            self.inner.evaluate_grid_into(&slices, deriv.as_deref(), o)
-        })
+        let Some(out) = out else {
+            bsolid_core::limits::check_grid_result(&shape).map_err(value_error)?;
+            return fill_new(py, "u, v, w", shape, |o| {
+                self.inner.evaluate_grid_into(&slices, deriv.as_deref(), o)
+            });
+        };
+        // the user's memory: no allocation, so no check of the result's size
+        let arr = out_array(&out, &shape)?;
+        {
+            let mut rw = arr.try_readwrite().map_err(|_| {
+                PyValueError::new_err("out must not share memory with u, v, w or be in use")
+            })?;
+            let o = rw
+                .as_slice_mut()
+                .map_err(|_| PyValueError::new_err("out must be C-contiguous"))?;
+            py.detach(|| self.inner.evaluate_grid_into(&slices, deriv.as_deref(), o))
+                .map_err(value_error)?;
+        }
+        Ok(arr)
     }
 
     fn refine(&self, py: Python<'_>, direction: i64, values: Vec<f64>) -> PyResult<Self> {

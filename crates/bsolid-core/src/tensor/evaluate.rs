@@ -268,14 +268,22 @@ impl TensorSpline {
     /// # Errors
     /// The wrong number of grids, a bad parameter or a malformed `deriv`.
     pub fn evaluate_grid(&self, grids: &[&[f64]], deriv: Option<&[i64]>) -> Result<Vec<f64>> {
-        let n = grids.iter().map(|g| g.len()).product::<usize>() * self.dim;
-        filled(n, |o| self.evaluate_grid_into(grids, deriv, o))
+        let mut shape: Vec<usize> = grids.iter().map(|g| g.len()).collect();
+        shape.push(self.dim);
+        crate::limits::check_grid_result(&shape)?;
+        filled(shape.iter().product(), |o| {
+            self.evaluate_grid_into(grids, deriv, o)
+        })
     }
 
-    /// [`Self::evaluate_grid`] into `out`, as [`Self::evaluate_into`].
+    /// [`Self::evaluate_grid`] into `out`, as [`Self::evaluate_into`]. The
+    /// result's size is not checked against the limit (`out` is the caller's
+    /// memory; nothing is allocated for it), and the grid is written in
+    /// blocks of u rows, in order, so a memory-mapped `out` fills slab by slab.
     ///
     /// # Errors
-    /// As [`Self::evaluate_grid`], or an `out` of the wrong length.
+    /// As [`Self::evaluate_grid`] (bar the result's size), or an `out` of the
+    /// wrong length.
     pub fn evaluate_grid_into<T: Slot>(
         &self,
         grids: &[&[f64]],
