@@ -2,6 +2,8 @@
 in place, bit for bit the in-memory result, outside the size limit of the
 result; a wrong out= is a ValueError before any work."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -60,13 +62,16 @@ def test_out_zero_derivative_is_zeros():
 
 def test_out_bypasses_the_result_size_limit(tmp_path):
     s = shapes.torus()
-    g = grids(3, (20, 10, 5))  # 20 x 10 x 5 x 3 x 8 = 24000 bytes
+    g = grids(3, (40, 30, 20))  # 40 x 30 x 20 x 3 x 8 = 576000 bytes
     expected = s.evaluate_grid(*g)
-    old = bsolid.set_limits(max_bytes=10_000)
+    limit = 20_000 * max(os.cpu_count() or 1, 5)  # the working memory is about 7 kB per thread
+    if limit >= expected.nbytes:
+        pytest.skip("too many threads for this limit")
+    old = bsolid.set_limits(max_bytes=limit)
     try:
         message = (
-            r"^u, v, w: the result \(20 x 10 x 5 x 3 float64 values\) would need 24000 bytes, "
-            r"above the limit of 10000 bytes \(.*\); evaluate_grid\(\.\.\., out=np\.memmap\(\.\.\.\)\) "
+            r"^u, v, w: the result \(40 x 30 x 20 x 3 float64 values\) would need 576000 bytes, "
+            rf"above the limit of {limit} bytes \(.*\); evaluate_grid\(\.\.\., out=np\.memmap\(\.\.\.\)\) "
             r"fills a file instead, or bsolid\.dask\.evaluate_grid computes it in chunks$"
         )
         with pytest.raises(ValueError, match=message):
@@ -134,3 +139,25 @@ def test_bad_parameter_with_out_is_the_usual_error():
     g[1][4] = 2.0
     with pytest.raises(ValueError, match=r"v\[4\]"):
         shapes.torus().evaluate_grid(*g, out=out)
+
+
+def test_out_still_checks_the_working_memory_of_a_block():
+    # out= skips only the check of the result: a row of u whose working
+    # memory is above the limit (a rational derivative on a 400 x 400 v, w
+    # plane: several MB per thread) is still refused, the value is not
+    s = shapes.torus()
+    u, v = np.array([0.3]), np.linspace(0, 1, 400)
+    out = np.empty((1, 400, 400, 3))  # 3.84 MB, above the limit below
+    limit = 200_000 * max(os.cpu_count() or 1, 2)  # the value needs about 130 kB per thread
+    if limit >= out.nbytes:
+        pytest.skip("too many threads for this limit")
+    old = bsolid.set_limits(max_bytes=limit)
+    try:
+        with pytest.raises(ValueError, match=r"^u, v, w: the result \(1 x 400 x 400 x 3 float64 values\)"):
+            s.evaluate_grid(u, v, v)
+        assert s.evaluate_grid(u, v, v, out=out) is out
+        with pytest.raises(ValueError, match=r"^u, v, w: the grid's working memory \(\d+ threads x \d+ float64 values\) would need \d+ bytes, above the limit"):
+            s.evaluate_grid(u, v, v, deriv=[0, 1, 0], out=out)
+    finally:
+        bsolid.set_limits(**old)
+    assert out.tobytes() == s.evaluate_grid(u, v, v).tobytes()

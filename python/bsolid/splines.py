@@ -292,7 +292,8 @@ class _TensorProduct:
             ``np.memmap`` for a grid that does not fit in memory. It is
             written in blocks of rows of ``u``, in order (slab by slab), and
             no memory is allocated for the result, so the size limit of
-            ``bsolid.set_limits`` does not apply to it. An array of another
+            ``bsolid.set_limits`` does not apply to it (it still applies to
+            the working memory of each block). An array of another
             shape or dtype, read-only or strided, is a ValueError before any
             work.
 

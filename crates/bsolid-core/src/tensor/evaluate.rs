@@ -278,7 +278,8 @@ impl TensorSpline {
 
     /// [`Self::evaluate_grid`] into `out`, as [`Self::evaluate_into`]. The
     /// result's size is not checked against the limit (`out` is the caller's
-    /// memory; nothing is allocated for it), and the grid is written in
+    /// memory; nothing is allocated for it; the working memory of each block
+    /// is), and the grid is written in
     /// blocks of u rows, in order, so a memory-mapped `out` fills slab by slab.
     ///
     /// # Errors

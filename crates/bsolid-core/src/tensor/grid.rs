@@ -73,6 +73,16 @@ impl TensorSpline {
         // polynomial spline) needs no quotient-rule table: contract and project in place.
         let fused = Finish::choose(set, c) == Finish::Project;
         let hom_len = if fused { 0 } else { nset * mv * mw * c };
+        let buf_len = if fused { 0 } else { mv * mw * per_point };
+        // each thread's working memory (checked even when `out` is the user's)
+        let work = n2 * n3 * c + mv * n3 * c + hom_len + nset * (c + dim) + buf_len;
+        let threads = rayon::current_num_threads();
+        crate::limits::check_with(
+            "u, v, w",
+            || format!("the grid's working memory ({threads} threads x {work} float64 values)"),
+            &[threads, work],
+            8,
+        )?;
         let bad = out
             .par_chunks_mut(mv * mw * per_point)
             .enumerate()
@@ -84,7 +94,7 @@ impl TensorSpline {
                         vec![0.0; hom_len],              // hom: then along w, per multi-index
                         vec![0.0; nset * c],
                         vec![0.0; nset * dim],
-                        vec![0.0; if fused { 0 } else { mv * mw * per_point }],
+                        vec![0.0; buf_len],
                     )
                 },
                 |(t1, t2, hom, pt, res, buf), (a, out)| {
