@@ -208,40 +208,68 @@ class Voxels(NamedTuple):
     pitch: np.ndarray
 
 
+#: About this many boxes bound the solid for the test before inversion: each
+#: knot-span cell is cut into equal sub-cells (by knot insertion, the same
+#: geometry) until there are this many, and each sub-cell's control points
+#: give a box that hugs the solid more tightly the finer the cut.
+VOXEL_BOXES = 32768
+
+
 def _cell_boxes(solid):
-    """Axis-aligned boxes that cover the solid, one per knot-span cell: the
-    box of the cell's control points (a NURBS cell lies in the convex hull of
-    its control points when the weights are positive). Closed directions are
-    opened first (the same geometry)."""
+    """Axis-aligned boxes that cover the solid: the box of each sub-cell's
+    control points (a NURBS piece lies in the convex hull of its control
+    points when the weights are positive). Closed directions are opened
+    first, the same geometry."""
     s = solid.clamped()
+    cells = 1
+    spans = []
+    for d in range(3):
+        p, k = s.degree[d], np.asarray(s.knots[d])
+        spans.append([(k[i], k[i + 1]) for i in range(p, len(k) - p - 1) if k[i] < k[i + 1]])
+        cells *= len(spans[-1])
+    cut = max(1, int(round((VOXEL_BOXES / cells) ** (1 / 3))))
+    extra = {}
+    for d in range(3):
+        extra["uvw"[d]] = [a + (b - a) * m / cut for a, b in spans[d] for m in range(1, cut)]
+    if cut > 1:
+        s = s.refine(**extra)
     pts = np.asarray(s.control_points)
     ranges = []
     for d in range(3):
         p, k = s.degree[d], np.asarray(s.knots[d])
-        spans = [i for i in range(p, len(k) - p - 1) if k[i] < k[i + 1]]
-        ranges.append([(i - p, i + 1) for i in spans])
-    boxes = []
+        ranges.append([(i - p, i + 1) for i in range(p, len(k) - p - 1) if k[i] < k[i + 1]])
+    lo, hi = [], []
     for a0, a1 in ranges[0]:
         for b0, b1 in ranges[1]:
+            q = pts[a0:a1, b0:b1].reshape(a1 - a0, b1 - b0, -1, 3)
             for c0, c1 in ranges[2]:
-                q = pts[a0:a1, b0:b1, c0:c1].reshape(-1, 3)
-                boxes.append((q.min(axis=0), q.max(axis=0)))
-    lo = np.array([b[0] for b in boxes])
-    hi = np.array([b[1] for b in boxes])
-    return lo, hi
+                box = q[:, :, c0:c1].reshape(-1, 3)
+                lo.append(box.min(axis=0))
+                hi.append(box.max(axis=0))
+    return np.array(lo), np.array(hi)
 
 
 def _voxel_block(ix, iy, iz, solid, origin, pitch, lo, hi, tol):
-    x, y, z = np.meshgrid(origin[0] + ix * pitch[0], origin[1] + iy * pitch[1], origin[2] + iz * pitch[2], indexing="ij")
-    pts = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=-1)
-    out = np.zeros(len(pts), dtype=bool)
-    # the bounding-box test first: only points in some cell's box are inverted
-    near = np.zeros(len(pts), dtype=bool)
-    for k in range(len(lo)):
-        near |= np.all((pts >= lo[k]) & (pts <= hi[k]), axis=1)
-    if near.any():
-        out[near] = solid.invert(pts[near], tol).converged
-    return out.reshape(x.shape)
+    shape = (len(ix), len(iy), len(iz))
+    out = np.zeros(shape, dtype=bool)
+    if 0 in shape:
+        return out
+    # the box test first: each box marks the voxels whose centres it holds
+    # (index ranges on the regular grid), and only those are inverted
+    first = np.array([ix[0], iy[0], iz[0]])
+    a = np.ceil((lo - origin) / pitch).astype(np.int64) - first
+    b = np.floor((hi - origin) / pitch).astype(np.int64) - first
+    a = np.maximum(a, 0)
+    b = np.minimum(b, np.array(shape) - 1)
+    near = np.zeros(shape, dtype=bool)
+    for (a0, a1, a2), (b0, b1, b2) in zip(a, b):
+        if a0 <= b0 and a1 <= b1 and a2 <= b2:
+            near[a0:b0 + 1, a1:b1 + 1, a2:b2 + 1] = True
+    idx = np.nonzero(near)
+    if len(idx[0]):
+        pts = origin + np.stack([ix[idx[0]], iy[idx[1]], iz[idx[2]]], axis=-1) * pitch
+        out[idx] = solid.invert(pts, tol).converged
+    return out
 
 
 def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
