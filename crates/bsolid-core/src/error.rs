@@ -887,7 +887,13 @@ mod tests {
                 }
             }
         }
-        assert!(all_finite(&[f64::MAX, -f64::MAX, f64::MIN_POSITIVE, -0.0, 5e-324]));
+        assert!(all_finite(&[
+            f64::MAX,
+            -f64::MAX,
+            f64::MIN_POSITIVE,
+            -0.0,
+            5e-324
+        ]));
     }
 
     #[test]
