@@ -35,7 +35,7 @@ from ._convert import as_float_array
 from ._extras import require
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface
 
-__all__ = ["evaluate_grid", "evaluate", "jacobian_determinant_grid", "voxelize", "to_zarr", "Voxels"]
+__all__ = ["evaluate_grid", "evaluate", "jacobian_determinant_grid", "voxelize", "to_zarr", "Voxels", "VOXEL_BOXES"]
 
 _NAMES = "uvw"
 
@@ -75,19 +75,6 @@ def _chunk_sizes(chunks, shape, name="chunks"):
     return tuple(out)
 
 
-def _grids(spline, grids):
-    nd = spline._NDIR
-    if len(grids) != nd:
-        raise TypeError(f"a {type(spline).__name__} takes {nd} parameter array(s), got {len(grids)}")
-    arrs = []
-    for d, g in enumerate(grids):
-        a = as_float_array(g, _NAMES[d])
-        if a.ndim != 1:
-            raise ValueError(f"{_NAMES[d]} must be a 1-D array of parameters, got shape {a.shape}")
-        arrs.append(a)
-    return arrs
-
-
 def _check_grid(spline, arrs, deriv):
     """The in-memory call's own checks, on a thin grid per direction (all of
     one direction's values, one of the others'): the same ValueError and
@@ -122,7 +109,7 @@ def evaluate_grid(spline, *grids, chunks, deriv=None):
     result equals the in-memory one bit for bit."""
     da = _da("bsolid.dask.evaluate_grid")
     _spline(spline)
-    arrs = _grids(spline, grids)
+    arrs = spline._grid_arrays(grids)
     sizes = _chunk_sizes(chunks, [len(a) for a in arrs])
     _check_grid(spline, arrs, deriv)
     nd = spline._NDIR
@@ -188,7 +175,7 @@ def jacobian_determinant_grid(solid, u, v, w, *, chunks):
     points, so it equals the in-memory values bit for bit."""
     da = _da("bsolid.dask.jacobian_determinant_grid")
     _spline(solid, (BSplineSolid,), "solid")
-    arrs = _grids(solid, (u, v, w))
+    arrs = solid._grid_arrays((u, v, w))
     sizes = _chunk_sizes(chunks, [len(a) for a in arrs])
     _check_grid(solid, arrs, None)
     args = []
@@ -277,8 +264,10 @@ def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
     control net's bounding box: ``pitch`` (one size, or one per axis) or
     ``shape`` (the number of voxels per axis), one of them. A voxel is inside
     when the inversion of its centre converges (the parameters are always in
-    the domain); only centres inside the box of some knot-span cell's control
-    points are inverted. Returns :class:`Voxels` with a lazy boolean array."""
+    the domain); only centres inside the box of some sub-cell's control points
+    are inverted (the knot-span cells cut by knot insertion into about
+    :data:`VOXEL_BOXES` sub-cells). Returns :class:`Voxels` with a lazy
+    boolean array."""
     da = _da("bsolid.dask.voxelize")
     _spline(solid, (BSplineSolid,), "solid")
     if solid.dim != 3:

@@ -78,8 +78,24 @@ def checked_image_size(image_size) -> tuple:
     return int(w), int(h)
 
 
+class _Value:
+    """The base of the frozen dataclasses a scene is made of: immutable like
+    the splines (assigning an attribute is a ``FrozenInstanceError``, an
+    ``AttributeError``); ``styled(**kw)`` returns a changed copy."""
+
+    __slots__ = ()
+
+    def styled(self, **kw):
+        """A copy with some options changed."""
+        names = [f.name for f in dataclasses.fields(self)]
+        unknown = set(kw) - set(names)
+        if unknown:
+            raise TypeError(f"unknown {type(self).__name__.lower()} option(s) {sorted(unknown)}; use {', '.join(names)}")
+        return dataclasses.replace(self, **kw)
+
+
 @dataclass(frozen=True)
-class Style:
+class Style(_Value):
     """How an item is drawn: face ``color`` and ``opacity``, ``edgecolor`` and
     ``linewidth`` of its lines, ``pointsize`` of its points (None: the item's default)."""
 
@@ -89,37 +105,11 @@ class Style:
     linewidth: float | None = None
     pointsize: float | None = None
 
-    def replace(self, **kw) -> "Style":
-        unknown = set(kw) - {f.name for f in dataclasses.fields(self)}
-        if unknown:
-            raise TypeError(f"unknown style option(s) {sorted(unknown)}; use color, opacity, edgecolor, linewidth, pointsize")
-        return dataclasses.replace(self, **kw)
 
-
-def _frozen_points(points, name):
+def _frozen_points(points):
     a = np.array(points, dtype=float)
     a.setflags(write=False)
     return a
-
-
-class _Value:
-    """Immutable like the splines: restyle with ``styled(**kw)`` or
-    :func:`dataclasses.replace`, which return new objects."""
-
-    __slots__ = ()
-
-    def __setattr__(self, name, value):
-        raise AttributeError(f"{type(self).__name__} is immutable; styled(**kw) returns a changed copy")
-
-    __delattr__ = __setattr__
-
-    def styled(self, **kw):
-        """A copy with some options changed."""
-        names = [f.name for f in dataclasses.fields(self)]
-        unknown = set(kw) - set(names)
-        if unknown:
-            raise TypeError(f"unknown {type(self).__name__} option(s) {sorted(unknown)}; use {', '.join(names)}")
-        return dataclasses.replace(self, **kw)
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,7 +130,7 @@ class Lattice(_Value):
     def __post_init__(self):
         src = self.points
         pts = src.control_points if hasattr(src, "control_points") else src
-        object.__setattr__(self, "points", _frozen_points(pts, "points"))
+        object.__setattr__(self, "points", _frozen_points(pts))
         object.__setattr__(self, "colors", tuple(self.colors))
 
     def polylines(self):
@@ -163,7 +153,7 @@ class Points(_Value):
     pointsize: float = 20.0
 
     def __post_init__(self):
-        object.__setattr__(self, "points", _frozen_points(np.asarray(self.points, dtype=float).reshape(-1, np.shape(self.points)[-1]), "points"))
+        object.__setattr__(self, "points", _frozen_points(np.asarray(self.points, dtype=float).reshape(-1, np.shape(self.points)[-1])))
 
 
 @dataclass(frozen=True, eq=False)
@@ -176,7 +166,7 @@ class Lines(_Value):
 
     def __post_init__(self):
         arr = self.lines if isinstance(self.lines, (list, tuple)) else [self.lines]
-        object.__setattr__(self, "lines", tuple(_frozen_points(a, "lines") for a in arr))
+        object.__setattr__(self, "lines", tuple(_frozen_points(a) for a in arr))
 
 
 def _rgba(color, alpha=1.0):
@@ -237,7 +227,7 @@ class Scene:
 
     @staticmethod
     def _entry(item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style):
-        return (item, Style().replace(**style), dict(cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines))
+        return (item, Style().styled(**style), dict(cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines))
 
     def add(self, item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style) -> "Scene":
         """A new scene with one more item, drawn with its style (``color``,

@@ -302,6 +302,12 @@ class _TensorProduct:
         ndarray, shape (len(grids[0]), ..., dim)
             A new array, or ``out`` itself when given.
         """
+        arrs = self._grid_arrays(grids)
+        return self._s.evaluate_grid(arrs, None if deriv is None else self._deriv(deriv), out)
+
+    def _grid_arrays(self, grids):
+        """One float64 1-D array of parameters per direction (``evaluate_grid``'s
+        and ``bsolid.dask``'s argument rule)."""
         nd = self._NDIR
         if len(grids) != nd:
             raise TypeError(f"evaluate_grid of a {type(self).__name__} takes {nd} parameter array(s), got {len(grids)}")
@@ -311,7 +317,7 @@ class _TensorProduct:
             if a.ndim != 1:
                 raise ValueError(f"{_NAMES[d]} must be a 1-D array of parameters, got shape {a.shape}")
             arrs.append(a)
-        return self._s.evaluate_grid(arrs, None if deriv is None else self._deriv(deriv), out)
+        return arrs
 
     # ----- sampling and meshing -------------------------------------------
     def _counts(self, plot_points):

@@ -6,27 +6,17 @@ The paper's Figure 7 adjusts the ring solid of In[23] step by step until it
 is an exact hollow cylinder (radii 1 and 2, height 2): first as given (knots
 {0,0,0,1,...,7,7,7} around the ring, unit weights), then with double knots
 {0,0,0,1,1,2,2,3,3,4,4,4}, then with the circle weights {1, sqrt(2)/2, 1, ...},
-then both. The last is what ``bsolid.shapes.cylinder`` builds.
+then both. The last is what ``bsolid.shapes.cylinder(2.0, inner_radius=1.0)`` builds.
 """
 
 # sphinx_gallery_thumbnail_number = 4
 
 import numpy as np
 
-from bsolid import BSplineSolid, plot
+from bsolid import BSplineSolid, paper, plot
 
-ring = np.array([
-    [[-2, 0], [-1.5, 0], [-1, 0]],
-    [[-2, -2], [-1.5, -1.5], [-1, -1]],
-    [[0, -2], [0, -1.5], [0, -1]],
-    [[2, -2], [1.5, -1.5], [1, -1]],
-    [[2, 0], [1.5, 0], [1, 0]],
-    [[2, 2], [1.5, 1.5], [1, 1]],
-    [[0, 2], [0, 1.5], [0, 1]],
-    [[-2, 2], [-1.5, 1.5], [-1, 1]],
-    [[-2, 0], [-1.5, 0], [-1, 0]],
-], dtype=float)
-points = np.stack([np.concatenate([ring, np.full((9, 3, 1), z)], axis=-1) for z in (0.0, 1.0, 2.0)])
+# the ring solid of In[23] (Fig. 4's flat ring lifted to three layers, z = 0, 1, 2)
+points = paper.ring_solid().control_points
 across = [0, 0, 0, 1, 1, 1]
 single = [0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 7, 7]
 double = [0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4]
