@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._shell import _lift, knot_lines, solid_shell, surface_sheet
 from .mesh import HexMesh, QuadMesh, HEX_FACES
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface
 
@@ -176,13 +177,6 @@ def _rgba(color, alpha=1.0):
     return np.array([r, g, b, a * alpha])
 
 
-def _lift(p):
-    p = np.asarray(p, dtype=float)
-    if p.shape[-1] == 2:
-        return np.concatenate([p, np.zeros(p.shape[:-1] + (1,))], axis=-1)
-    return p
-
-
 class Scene:
     """Several items, each with its style, drawn in one picture.
 
@@ -273,18 +267,16 @@ class Scene:
                 if opt["cells"]:
                     self._hex_cells(item.mesh(opt["plot_points"]), st, add_faces, edge=MMA_BLUE)
                 else:
-                    # the six faces as surfaces: a folded solid (like the paper's first
+                    # the faces of the boundary sampled directly (plot points squared,
+                    # never a hex mesh); a folded solid (like the paper's first
                     # example, symmetric in v and w) still shows all of them
-                    pp = opt["plot_points"]
-                    for k, face in enumerate(item.boundary()):
-                        d = k // 2
-                        if item.closed[d]:
-                            continue
-                        fpp = None if pp is None else [c for e, c in enumerate(np.broadcast_to(np.asarray(pp, dtype=object), (3,))) if e != d]
-                        fm = face.mesh(fpp, per_span=None if pp is not None else 12)
-                        add_faces(fm.points, fm.triangles(), st, GOLD)
+                    sheets = solid_shell(item, opt["plot_points"], None if opt["plot_points"] is not None else 12)
+                    for sh in sheets:
+                        add_faces(sh.points.reshape(-1, 3), sh.triangles, st, GOLD)
+                    if not sheets:  # collapsed to a line or a point: its corners
+                        add_points(item.evaluate(np.array(np.meshgrid(*item.domain, indexing="ij")).reshape(3, -1).T), st.color or GOLD, st.pointsize or 25)
                     if opt["knot_lines"]:
-                        for c in _knot_lines(item):
+                        for c, _ in knot_lines(item, sheets):
                             add_line(c, st.edgecolor or "0.25", st.linewidth or 0.6)
             elif isinstance(item, HexMesh):
                 if opt["cells"]:
@@ -292,9 +284,9 @@ class Scene:
                 else:
                     add_faces(item.points, item.boundary(triangles=True), st, GOLD, edge=st.edgecolor)
             elif isinstance(item, BSplineSurface):
-                m = item.mesh(opt["plot_points"], per_span=None if opt["plot_points"] is not None else 12)
-                add_faces(m.points, m.triangles(), st, GOLD if item.dim == 3 else MMA_BLUE)
-                for c in _knot_lines(item):
+                sh = surface_sheet(item, opt["plot_points"], None if opt["plot_points"] is not None else 12)
+                add_faces(sh.points.reshape(-1, 3), sh.triangles, st, GOLD if item.dim == 3 else MMA_BLUE)
+                for c, _ in knot_lines(item):
                     add_line(c, st.edgecolor or "0.25", st.linewidth or 0.6)
                 if opt["net"] is None or opt["net"]:
                     lat = Lattice(item).styled(colors=("0.45",) * 3, point_color="red", linewidth=1.0, pointsize=18)
@@ -583,29 +575,6 @@ class Scene:
         buf = io.BytesIO()
         imsave(buf, img, format="png", metadata={"Software": None})
         atomic_write(path, buf.getvalue())
-
-
-def _knot_lines(s, samples=48):
-    """Iso-curves of a surface or a solid's boundary at its knots (the element edges)."""
-    out = []
-    if isinstance(s, BSplineSolid):
-        faces = s.boundary()
-        for d, f in enumerate(faces):
-            if s.closed[d // 2]:
-                continue
-            out += _knot_lines(f, samples)
-        return out
-    for d in range(2):
-        other = 1 - d
-        k = np.unique(s.knots[d][s.degree[d]:len(s.knots[d]) - s.degree[d]])
-        lo, hi = s.domain[other]
-        t = np.linspace(lo, hi, samples if s.degree[other] > 1 else 2)
-        for v in k:
-            args = [None, None]
-            args[d] = np.full(len(t), v)
-            args[other] = t
-            out.append(_lift(s(*args)))
-    return out
 
 
 def plot_basis(degree, knots, index, samples=301, deriv=0, color=MMA_BLUE, image_size=(640, 400), dpi=100):
