@@ -1,0 +1,118 @@
+// three.js materials of the parts, with the cut: fragments whose parameters
+// exceed the item's cut values are discarded (a `bsolidParam` attribute,
+// a shared `bsolidCut` uniform).
+import {
+  Color, DataTexture, DoubleSide, LineBasicMaterial, MeshBasicMaterial, MeshStandardMaterial,
+  PointsMaterial, RGBAFormat, SRGBColorSpace, LinearFilter, Vector3,
+} from 'three';
+import { LineMaterial } from 'three/examples/jsm/lines/LineMaterial.js';
+import { NO_CUT } from './segments.js';
+
+/** A cut uniform: one per item (and one per cap, whose own direction never cuts it). */
+export const cutUniform = () => ({ value: new Vector3(NO_CUT, NO_CUT, NO_CUT) });
+
+const FRAGMENT_CUT = 'if ( any( greaterThan( vBsolidParam, bsolidCut ) ) ) discard;';
+
+/**
+ * Adds the cut to a material. `paramOf` is the vertex shader's expression of
+ * the vertex's parameters (an attribute declared in `declare`).
+ */
+function addCut(material, uniform, { declare, paramOf, after }) {
+  material.onBeforeCompile = (shader) => {
+    shader.uniforms.bsolidCut = uniform;
+    shader.vertexShader = shader.vertexShader
+      .replace('#include <common>', `#include <common>\n${declare}\nvarying vec3 vBsolidParam;`)
+      .replace(after, `${after}\n\tvBsolidParam = ${paramOf};`);
+    shader.fragmentShader = shader.fragmentShader
+      .replace('#include <common>', '#include <common>\nuniform vec3 bsolidCut;\nvarying vec3 vBsolidParam;')
+      .replace('void main() {', `void main() {\n\t${FRAGMENT_CUT}`);
+  };
+  material.customProgramCacheKey = () => 'bsolid-cut';
+  return material;
+}
+
+export const srgb = (rgb) => new Color().setRGB(rgb[0], rgb[1], rgb[2], SRGBColorSpace);
+
+/** The material of a mesh part. */
+export function meshMaterial({ color, opacity, vertexColors, flat, lighting, cut }) {
+  const Material = lighting ? MeshStandardMaterial : MeshBasicMaterial;
+  const options = {
+    color: vertexColors ? 0xffffff : srgb(color),
+    vertexColors,
+    side: DoubleSide,
+    polygonOffset: true, // lines drawn on the surface stay in front
+    polygonOffsetFactor: 1,
+    polygonOffsetUnits: 1,
+  };
+  if (lighting) Object.assign(options, { roughness: 0.55, metalness: 0, flatShading: flat });
+  const material = new Material(options);
+  setOpacity(material, opacity);
+  if (cut) addCut(material, cut, { declare: 'attribute vec3 bsolidParam;', paramOf: 'bsolidParam', after: '#include <begin_vertex>' });
+  return material;
+}
+
+/** The material of a lines part (pixel widths). */
+export function lineMaterial({ color, width, opacity, vertexColors, resolution, cut }) {
+  const material = new LineMaterial({
+    color: vertexColors ? 0xffffff : srgb(color),
+    linewidth: width,
+    vertexColors,
+    worldUnits: false,
+  });
+  material.resolution = resolution; // shared, kept at the canvas's CSS size
+  setOpacity(material, opacity);
+  if (cut) {
+    addCut(material, cut, {
+      declare: 'attribute vec3 instanceParamStart;\nattribute vec3 instanceParamEnd;',
+      paramOf: '( position.y < 0.5 ) ? instanceParamStart : instanceParamEnd',
+      after: 'void main() {',
+    });
+  }
+  return material;
+}
+
+/** A thin-line material (the bounding box). */
+export const boxMaterial = () => new LineBasicMaterial({ color: srgb([0.55, 0.55, 0.55]) });
+
+/** A small texture of a round disc with a soft edge (alpha) for the points. */
+export function discTexture() {
+  const n = 64;
+  const data = new Uint8Array(n * n * 4);
+  for (let y = 0; y < n; y++) {
+    for (let x = 0; x < n; x++) {
+      const r = Math.hypot(x + 0.5 - n / 2, y + 0.5 - n / 2) / (n / 2);
+      const a = Math.max(0, Math.min(1, (1 - r) * n * 0.5));
+      data.set([255, 255, 255, Math.round(a * 255)], 4 * (y * n + x));
+    }
+  }
+  const disc = new DataTexture(data, n, n, RGBAFormat);
+  disc.magFilter = LinearFilter;
+  disc.minFilter = LinearFilter;
+  disc.needsUpdate = true;
+  return disc;
+}
+
+/** The material of a points part: round sprites of `size` CSS pixels. */
+export function pointsMaterial({ color, size, pixelRatio, opacity, map }) {
+  const material = new PointsMaterial({
+    color: srgb(color),
+    size: size * pixelRatio,
+    sizeAttenuation: false,
+    map,
+    alphaTest: 0.5,
+    alphaToCoverage: true,
+  });
+  setOpacity(material, opacity);
+  return material;
+}
+
+/** Opacity of a material: transparent below 1, then without depth writes. */
+export function setOpacity(material, opacity) {
+  const transparent = opacity < 1;
+  material.opacity = opacity;
+  if (material.transparent !== transparent) {
+    material.transparent = transparent;
+    material.depthWrite = !transparent;
+    material.needsUpdate = true;
+  }
+}

@@ -1,0 +1,310 @@
+// mount(el, host): the three.js view of a BSV1 scene in an element, with its
+// overlay. Renders on demand only (controls, state changes, resizes).
+import {
+  AmbientLight, DirectionalLight, PerspectiveCamera, Raycaster, Scene, Vector2, Vector3, WebGLRenderer, Color,
+} from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { decode } from './format.js';
+import { Content } from './content.js';
+import { placeCamera, fitFov, viewDirection } from './camera.js';
+import { formatNumber } from './colormap.js';
+import { DIRS } from './cap.js';
+import { Overlay } from './ui.js';
+
+const CLICK_SLOP = 4; // CSS pixels a click may move and stay a click
+
+function dirIndex(dir) {
+  const d = typeof dir === 'number' ? dir : DIRS.indexOf(String(dir));
+  if (!(d >= 0 && d < 3)) throw new Error(`unknown cut direction ${JSON.stringify(dir)} (expected u, v or w)`);
+  return d;
+}
+
+export class View {
+  constructor(el, host = {}) {
+    this.el = el;
+    this.host = host;
+    this.frames = 0;
+    this.content = null;
+    this.fit = null;
+    this.disposed = false;
+    this.#pending = 0;
+
+    if (el.ownerDocument.defaultView.getComputedStyle(el).position === 'static') el.style.position = 'relative';
+    el.style.overflow = 'hidden';
+
+    this.renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, alpha: false });
+    this.renderer.setPixelRatio(el.ownerDocument.defaultView.devicePixelRatio || 1);
+    this.renderer.setClearColor(0xffffff, 1);
+    const canvas = this.renderer.domElement;
+    canvas.style.cssText = 'display: block; width: 100%; height: 100%; outline: none; touch-action: none;';
+    canvas.dataset.testid = 'canvas';
+    el.appendChild(canvas);
+
+    this.scene = new Scene();
+    this.scene.background = new Color(0xffffff);
+    this.camera = new PerspectiveCamera(30, 1, 0.01, 1000);
+    this.camera.up.set(0, 0, 1);
+    this.scene.add(this.camera);
+    // Lights as in the still pictures: ambient, a headlight, a key light from the upper left (camera space).
+    this.scene.add(new AmbientLight(0xffffff, 0.55));
+    // Each directional light shines from the camera's origin towards its target (camera space).
+    const head = new DirectionalLight(0xffffff, 1.6);
+    head.target.position.set(0, 0, -1);
+    const key = new DirectionalLight(0xffffff, 0.9);
+    key.target.position.set(1, -1, -1.6); // from the upper left, in front
+    for (const light of [head, key]) {
+      light.position.set(0, 0, 0);
+      this.camera.add(light, light.target);
+    }
+
+    this.resolution = new Vector2(1, 1);
+    this.controls = new OrbitControls(this.camera, canvas);
+    this.controls.addEventListener('change', () => this.requestRender());
+
+    this.overlay = new Overlay(el, {
+      onView: (name) => this.setView(name),
+      onVisible: (i, v) => this.setVisible(i, v),
+      onOpacity: (i, a) => this.setOpacity(i, a),
+      onCut: (i, d, c) => this.setCut(i, d, c),
+    });
+
+    this.raycaster = new Raycaster();
+    this.down = null;
+    this.onPointerDown = (e) => { this.down = e.button === 0 ? { x: e.clientX, y: e.clientY } : null; };
+    this.onPointerUp = (e) => {
+      const d = this.down;
+      this.down = null;
+      if (d && e.button === 0 && Math.hypot(e.clientX - d.x, e.clientY - d.y) <= CLICK_SLOP) this.pick(e.clientX, e.clientY);
+    };
+    canvas.addEventListener('pointerdown', this.onPointerDown);
+    canvas.addEventListener('pointerup', this.onPointerUp);
+
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(el);
+    this.resize();
+  }
+
+  #pending;
+
+  /** Schedules one frame (coalesced). */
+  requestRender() {
+    if (this.#pending || this.disposed) return;
+    this.#pending = requestAnimationFrame(() => {
+      this.#pending = 0;
+      this.render();
+    });
+  }
+
+  /** Draws a frame now. */
+  render() {
+    if (this.disposed || !this.content) return;
+    this.renderer.render(this.scene, this.camera);
+    this.frames += 1;
+    if (this.frames === 1) this.el.dataset.bsolidReady = '1';
+  }
+
+  resize() {
+    if (this.disposed) return;
+    let w = this.el.clientWidth;
+    let h = this.el.clientHeight;
+    if (h === 0 && this.content) {
+      // An element without a height of its own (a notebook cell): the scene's image size.
+      const size = this.content.scene.image_size;
+      h = Array.isArray(size) ? size[1] : 480;
+      this.el.style.height = `${h}px`;
+    }
+    w = Math.max(w, 1);
+    h = Math.max(h, 1);
+    this.renderer.setSize(w, h, false);
+    this.resolution.set(w, h);
+    this.camera.aspect = w / h;
+    if (this.fit) this.camera.fov = fitFov(this.fit, this.camera.aspect);
+    this.camera.updateProjectionMatrix();
+    this.requestRender();
+  }
+
+  /** Replaces the geometry with a new blob (keeps the camera, once it is placed). */
+  async update(data) {
+    let content;
+    try {
+      const decoded = await decode(await data);
+      if (this.disposed) return;
+      content = new Content(decoded, { resolution: this.resolution, pixelRatio: this.renderer.getPixelRatio() });
+    } catch (e) {
+      this.fail(e);
+      throw e;
+    }
+    const first = !this.content;
+    if (this.content) {
+      this.scene.remove(this.content.group);
+      this.content.dispose();
+    }
+    this.content = content;
+    this.scene.add(content.group);
+    this.overlay.clearError();
+    delete this.el.dataset.bsolidError;
+    this.overlay.build(content);
+    this.overlay.showPick(null);
+    this.#showColorbars();
+    if (first) {
+      this.resize();
+      this.setView('viewpoint');
+    }
+    this.requestRender();
+  }
+
+  fail(e) {
+    const message = e && e.message ? e.message : String(e);
+    this.overlay.showError(message);
+    this.el.dataset.bsolidError = message;
+    console.error('bsolid viewer:', e);
+  }
+
+  #content() {
+    if (!this.content) throw new Error('no scene loaded');
+    return this.content;
+  }
+
+  /** 'viewpoint' (the scene's view_point) or '+x', '-x', '+y', '-y', '+z', '-z'. */
+  setView(name) {
+    const { scene } = this.#content();
+    const cam = placeCamera(viewDirection(name, scene.view_point), scene.bounds);
+    this.fit = cam;
+    this.camera.position.fromArray(cam.position);
+    this.camera.near = cam.near;
+    this.camera.far = cam.far;
+    this.camera.fov = fitFov(cam, this.camera.aspect);
+    this.camera.updateProjectionMatrix();
+    this.controls.target.fromArray(cam.target);
+    this.camera.lookAt(this.controls.target);
+    this.controls.update();
+    this.requestRender();
+  }
+
+  setCut(itemIndex, dir, value) {
+    const d = dirIndex(dir);
+    const content = this.#content();
+    content.setCut(itemIndex, d, value);
+    this.overlay.setControl(`cut-${itemIndex}-${DIRS[d]}`, content.item(itemIndex).cuts[d]);
+    this.requestRender();
+  }
+
+  setOpacity(itemIndex, a) {
+    const content = this.#content();
+    content.setOpacity(itemIndex, a);
+    this.overlay.setControl(`opacity-${itemIndex}`, content.item(itemIndex).opacity);
+    this.requestRender();
+  }
+
+  setVisible(itemIndex, visible) {
+    const content = this.#content();
+    content.setVisible(itemIndex, visible);
+    this.overlay.setControl(`visible-${itemIndex}`, visible);
+    this.#showColorbars();
+    this.requestRender();
+  }
+
+  #showColorbars() {
+    const content = this.content;
+    this.overlay.showColorbars(content ? content.fieldsShown().map((f) => content.fields[f]) : []);
+  }
+
+  /**
+   * Picks the mesh at client coordinates: the nearest vertex of the hit
+   * triangle (not cut away), shown in the pick box. Returns its info or null.
+   */
+  pick(clientX, clientY) {
+    if (!this.content) return null;
+    const rect = this.renderer.domElement.getBoundingClientRect();
+    const ndc = new Vector2(((clientX - rect.left) / rect.width) * 2 - 1, -((clientY - rect.top) / rect.height) * 2 + 1);
+    this.raycaster.setFromCamera(ndc, this.camera);
+    const hits = this.raycaster.intersectObjects(this.content.pickables(), false);
+    for (const hit of hits) {
+      const info = this.#hitInfo(hit);
+      if (info) {
+        this.overlay.showPick(info.text);
+        return info;
+      }
+    }
+    this.overlay.showPick(null);
+    return null;
+  }
+
+  #hitInfo(hit) {
+    const pick = hit.object.userData.pick;
+    if (!pick || !hit.face) return null;
+    const { a, b, c } = hit.face;
+    const bary = hit.barycoord || new Vector3(1 / 3, 1 / 3, 1 / 3);
+    const w = [bary.x, bary.y, bary.z];
+    const verts = [a, b, c];
+    // The hit point's own parameters: a point in the cut-away part does not count.
+    if (pick.cut) {
+      const cut = pick.cut.value.toArray();
+      for (let d = 0; d < Math.min(pick.ndir, 3); d++) {
+        const p = verts.reduce((s, v, k) => s + w[k] * pick.params[v * pick.ndir + d], 0);
+        if (p > cut[d]) return null;
+      }
+    }
+    const v = verts[w.indexOf(Math.max(...w))];
+    const params = Array.from(pick.params.subarray(v * pick.ndir, (v + 1) * pick.ndir));
+    const x = Array.from(pick.positions.subarray(3 * v, 3 * v + 3));
+    const item = this.content.items[pick.item];
+    const lines = [
+      item.name,
+      params.map((p, d) => `${DIRS[d] ?? `p${d}`} ${formatNumber(p)}`).join('  '),
+      `x (${x.map(formatNumber).join(', ')})`,
+    ];
+    let value = null;
+    if (pick.values && pick.field !== null) {
+      value = pick.values[v];
+      lines.push(`${this.content.fields[pick.field].name} ${formatNumber(value)}`);
+    }
+    return { item: pick.item, vertex: v, params, position: x, value, text: lines.join('\n') };
+  }
+
+  dispose() {
+    if (this.disposed) return;
+    this.disposed = true;
+    if (this.#pending) cancelAnimationFrame(this.#pending);
+    this.resizeObserver.disconnect();
+    const canvas = this.renderer.domElement;
+    canvas.removeEventListener('pointerdown', this.onPointerDown);
+    canvas.removeEventListener('pointerup', this.onPointerUp);
+    this.controls.dispose();
+    if (this.content) {
+      this.scene.remove(this.content.group);
+      this.content.dispose();
+      this.content = null;
+    }
+    this.renderer.dispose();
+    canvas.remove();
+    this.overlay.dispose();
+  }
+}
+
+/** Mounts a view of host.data (bytes, or a Promise of them) in el: Promise<View>. */
+export async function mount(el, host = {}) {
+  const view = new View(el, host);
+  try {
+    await view.update(host.data);
+  } catch (e) {
+    // The message stays shown in el; the GPU side goes.
+    const message = el.dataset.bsolidError;
+    view.dispose();
+    showError(el, message ?? String(e));
+    throw e;
+  }
+  return view;
+}
+
+/** The error box without a view (after a failed mount). */
+function showError(el, message) {
+  const doc = el.ownerDocument;
+  const box = doc.createElement('div');
+  box.dataset.testid = 'error';
+  box.className = 'bsv-error-static';
+  box.style.cssText = 'padding: 8px; color: #a00; background: #fff4f4; border: 1px solid #e99; font: 12px system-ui, sans-serif; white-space: pre-wrap;';
+  box.textContent = message;
+  el.appendChild(box);
+  el.dataset.bsolidError = message;
+}
