@@ -82,7 +82,9 @@ try {
     }
   }
   await sleep(300);
-  const shot = await send('Page.captureScreenshot', { format: 'png' });
+  // CLIP=x,y,w,h,scale: a magnified part of the page.
+  const clip = process.env.CLIP ? Object.fromEntries(['x', 'y', 'width', 'height', 'scale'].map((k, i) => [k, Number(process.env.CLIP.split(',')[i])])) : undefined;
+  const shot = await send('Page.captureScreenshot', { format: 'png', ...(clip && { clip }) });
   writeFileSync(out, Buffer.from(shot.result.data, 'base64'));
   console.log(`wrote ${out}`);
   ws.close();

@@ -8,7 +8,7 @@ import { LineSegmentsGeometry } from 'three/examples/jsm/lines/LineSegmentsGeome
 import { capMesh } from './cap.js';
 import { linearColors, mapValues } from './colormap.js';
 import { boxEdges, cutVector, NO_CUT, paramsVec3 } from './segments.js';
-import { boxMaterial, cutUniform, discTexture, lineMaterial, meshMaterial, pointsMaterial, setOpacity } from './materials.js';
+import { boxMaterial, cutUniform, lineMaterial, meshMaterial, pointsMaterial, setOpacity } from './materials.js';
 
 const clamp01 = (x) => Math.min(1, Math.max(0, x));
 
@@ -25,7 +25,6 @@ export class Content {
     this.lighting = this.scene.lighting !== false;
     this.fields = (manifest.fields || []).map((f) => ({ name: String(f.name ?? ''), range: f.range, lut: arrays[f.lut] }));
     this.group = new Group();
-    this.disc = null;
     this.items = (manifest.items || []).map((item, index) => this.#buildItem(item, index));
     if (this.scene.boxed && this.scene.bounds) {
       const geometry = new BufferGeometry();
@@ -129,9 +128,8 @@ export class Content {
     if (part.kind === 'points') {
       const geometry = new BufferGeometry();
       geometry.setAttribute('position', new BufferAttribute(positions, 3));
-      this.disc ??= discTexture();
       const size = Number.isFinite(part.size) && part.size > 0 ? part.size : 6;
-      const material = pointsMaterial({ color, size, pixelRatio: this.ctx.pixelRatio, opacity, map: this.disc });
+      const material = pointsMaterial({ color, size, pixelRatio: this.ctx.pixelRatio, opacity });
       return { object: new Points(geometry, material), material, base };
     }
     return null;
@@ -248,7 +246,6 @@ export class Content {
       if (o.geometry) o.geometry.dispose();
       if (o.material) o.material.dispose();
     });
-    if (this.disc) this.disc.dispose();
     this.group.clear();
   }
 }

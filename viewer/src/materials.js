@@ -2,8 +2,7 @@
 // exceed the item's cut values are discarded (a `bsolidParam` attribute,
 // a shared `bsolidCut` uniform).
 import {
-  Color, DataTexture, DoubleSide, LineBasicMaterial, MeshBasicMaterial, MeshStandardMaterial,
-  PointsMaterial, RGBAFormat, SRGBColorSpace, LinearFilter, Vector3,
+  Color, DoubleSide, LineBasicMaterial, MeshBasicMaterial, MeshStandardMaterial, PointsMaterial, SRGBColorSpace, Vector3,
 } from 'three';
 import { LineMaterial } from 'three/examples/jsm/lines/LineMaterial.js';
 import { NO_CUT } from './segments.js';
@@ -74,34 +73,17 @@ export function lineMaterial({ color, width, opacity, vertexColors, resolution, 
 /** A thin-line material (the bounding box). */
 export const boxMaterial = () => new LineBasicMaterial({ color: srgb([0.55, 0.55, 0.55]) });
 
-/** A small texture of a round disc with a soft edge (alpha) for the points. */
-export function discTexture() {
-  const n = 64;
-  const data = new Uint8Array(n * n * 4);
-  for (let y = 0; y < n; y++) {
-    for (let x = 0; x < n; x++) {
-      const r = Math.hypot(x + 0.5 - n / 2, y + 0.5 - n / 2) / (n / 2);
-      const a = Math.max(0, Math.min(1, (1 - r) * n * 0.5));
-      data.set([255, 255, 255, Math.round(a * 255)], 4 * (y * n + x));
-    }
-  }
-  const disc = new DataTexture(data, n, n, RGBAFormat);
-  disc.magFilter = LinearFilter;
-  disc.minFilter = LinearFilter;
-  disc.needsUpdate = true;
-  return disc;
-}
-
-/** The material of a points part: round sprites of `size` CSS pixels. */
-export function pointsMaterial({ color, size, pixelRatio, opacity, map }) {
-  const material = new PointsMaterial({
-    color: srgb(color),
-    size: size * pixelRatio,
-    sizeAttenuation: false,
-    map,
-    alphaTest: 0.5,
-    alphaToCoverage: true,
-  });
+/** The material of a points part: round dots of `size` CSS pixels (anti-aliased by alpha to coverage). */
+export function pointsMaterial({ color, size, pixelRatio, opacity }) {
+  const material = new PointsMaterial({ color: srgb(color), size: size * pixelRatio, sizeAttenuation: false, alphaToCoverage: true });
+  material.onBeforeCompile = (shader) => {
+    shader.fragmentShader = shader.fragmentShader.replace('#include <color_fragment>', `#include <color_fragment>
+	float bsolidR = length( 2.0 * gl_PointCoord - 1.0 );
+	float bsolidW = max( fwidth( bsolidR ), 1e-3 );
+	diffuseColor.a *= 1.0 - smoothstep( 1.0 - bsolidW, 1.0 + bsolidW, bsolidR );
+	if ( diffuseColor.a <= 0.0 ) discard;`);
+  };
+  material.customProgramCacheKey = () => 'bsolid-dot';
   setOpacity(material, opacity);
   return material;
 }
