@@ -1,7 +1,8 @@
 // mount(el, host): the three.js view of a BSV1 scene in an element, with its
 // overlay. Renders on demand only (controls, state changes, resizes).
 import {
-  AmbientLight, DirectionalLight, PerspectiveCamera, Raycaster, Scene, Vector2, Vector3, WebGLRenderer, Color,
+  AmbientLight, BufferAttribute, BufferGeometry, Color, DirectionalLight, PerspectiveCamera, Points, Raycaster, Scene, Vector2, Vector3,
+  WebGLRenderer,
 } from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { decode } from './format.js';
@@ -10,6 +11,7 @@ import { placeCamera, fitFov, viewDirection } from './camera.js';
 import { formatNumber } from './colormap.js';
 import { DIRS } from './cap.js';
 import { Overlay } from './ui.js';
+import { pointsMaterial } from './materials.js';
 
 const CLICK_SLOP = 4; // CSS pixels a click may move and stay a click
 
@@ -31,12 +33,13 @@ export class View {
 
     if (el.ownerDocument.defaultView.getComputedStyle(el).position === 'static') el.style.position = 'relative';
     el.style.overflow = 'hidden';
+    this.autoHeight = el.clientHeight === 0;
 
     this.renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, alpha: false });
     this.renderer.setPixelRatio(el.ownerDocument.defaultView.devicePixelRatio || 1);
     this.renderer.setClearColor(0xffffff, 1);
     const canvas = this.renderer.domElement;
-    canvas.style.cssText = 'display: block; width: 100%; height: 100%; outline: none; touch-action: none;';
+    canvas.style.cssText = 'display: block; position: absolute; inset: 0; width: 100%; height: 100%; outline: none; touch-action: none;';
     canvas.dataset.testid = 'canvas';
     el.appendChild(canvas);
 
@@ -69,6 +72,15 @@ export class View {
     });
 
     this.raycaster = new Raycaster();
+    // The picked vertex: a dot drawn over everything.
+    const markerGeometry = new BufferGeometry();
+    markerGeometry.setAttribute('position', new BufferAttribute(new Float32Array(3), 3));
+    this.marker = new Points(markerGeometry, pointsMaterial({ color: [0.85, 0.1, 0.1], size: 9, pixelRatio: this.renderer.getPixelRatio(), opacity: 1 }));
+    this.marker.material.depthTest = false;
+    this.marker.renderOrder = 10;
+    this.marker.frustumCulled = false;
+    this.marker.visible = false;
+    this.scene.add(this.marker);
     this.down = null;
     this.onPointerDown = (e) => { this.down = e.button === 0 ? { x: e.clientX, y: e.clientY } : null; };
     this.onPointerUp = (e) => {
@@ -107,10 +119,10 @@ export class View {
     if (this.disposed) return;
     let w = this.el.clientWidth;
     let h = this.el.clientHeight;
-    if (h === 0 && this.content) {
-      // An element without a height of its own (a notebook cell): the scene's image size.
-      const size = this.content.scene.image_size;
-      h = Array.isArray(size) ? size[1] : 480;
+    if (this.autoHeight) {
+      // An element without a height of its own (a notebook cell): the scene's image height.
+      const size = this.content?.scene.image_size;
+      h = Array.isArray(size) && size[1] > 0 ? size[1] : 480;
       this.el.style.height = `${h}px`;
     }
     w = Math.max(w, 1);
@@ -144,7 +156,7 @@ export class View {
     this.overlay.clearError();
     delete this.el.dataset.bsolidError;
     this.overlay.build(content);
-    this.overlay.showPick(null);
+    this.#showPick(null);
     this.#showColorbars();
     if (first) {
       this.resize();
@@ -222,12 +234,23 @@ export class View {
     for (const hit of hits) {
       const info = this.#hitInfo(hit);
       if (info) {
-        this.overlay.showPick(info.text);
+        this.#showPick(info);
         return info;
       }
     }
-    this.overlay.showPick(null);
+    this.#showPick(null);
     return null;
+  }
+
+  #showPick(info) {
+    this.overlay.showPick(info ? info.text : null);
+    this.marker.visible = !!info;
+    if (info) {
+      const attribute = this.marker.geometry.getAttribute('position');
+      attribute.array.set(info.position);
+      attribute.needsUpdate = true;
+    }
+    this.requestRender();
   }
 
   #hitInfo(hit) {
@@ -276,6 +299,8 @@ export class View {
       this.content.dispose();
       this.content = null;
     }
+    this.marker.geometry.dispose();
+    this.marker.material.dispose();
     this.renderer.dispose();
     canvas.remove();
     this.overlay.dispose();
