@@ -7,7 +7,7 @@ export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 RUST_SRC := $(shell find crates -path crates/bsolid-core/fuzz -prune -o \( -name '*.rs' -o -name 'Cargo.toml' \) -print) Cargo.toml $(wildcard Cargo.lock)
 
-.PHONY: all demo test test-rust test-python test-fuzz fuzz fuzz-tool bench lint wheel clean docs
+.PHONY: all demo test test-rust test-python test-js test-fuzz fuzz fuzz-tool bench lint wheel clean docs viewer chromium
 
 all: test
 
@@ -17,8 +17,37 @@ $(VENV)/.venv-ok:
 	$(PY) -m pip install -q "maturin>=1.7,<2"
 	touch $@
 
+# The browser front-end (viewer/: three.js and OrbitControls, bundled by
+# esbuild into one ES module that ships in the package). npm ci installs the
+# exact versions of viewer/package-lock.json once; the bundle is a build
+# output, rebuilt when a source changes, never edited by hand.
+VIEWER_BUNDLE := python/bsolid/viewer/static/bsolid-viewer.js
+VIEWER_SRC := $(wildcard viewer/src/*.js) viewer/package.json viewer/package-lock.json
+
+viewer/node_modules/.ok: viewer/package.json viewer/package-lock.json
+	cd viewer && npm ci --no-audit --no-fund --loglevel=error
+	touch $@
+
+$(VIEWER_BUNDLE): viewer/node_modules/.ok $(VIEWER_SRC)
+	cd viewer && npm run --silent build
+	@test -s $@
+
+viewer: $(VIEWER_BUNDLE)
+
+# The JavaScript unit tests (node's test runner): the binary decoding, the
+# cut caps, the camera.
+test-js: viewer/node_modules/.ok
+	cd viewer && npm test --silent
+
+# The browser tests drive Debian's Chromium (Playwright cannot download a
+# browser here): installed with apt-get when missing.
+CHROMIUM ?= /usr/bin/chromium
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+chromium:
+	@test -x $(CHROMIUM) || { $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq chromium; }
+
 # Build the Rust extension and install the package (editable) with its test extras.
-$(VENV)/.built: $(VENV)/.venv-ok $(RUST_SRC) pyproject.toml
+$(VENV)/.built: $(VENV)/.venv-ok $(RUST_SRC) pyproject.toml $(VIEWER_BUNDLE)
 	$(VENV)/bin/maturin develop --release --extras test,bench -q
 	touch $@
 
@@ -27,7 +56,7 @@ demo: $(VENV)/.built
 	$(VENV)/bin/bsolid paper --out out/paper
 	@echo "open out/paper/index.html for the gallery"
 
-test: test-rust test-python test-fuzz docs
+test: test-rust test-js test-python test-fuzz docs
 
 # The documentation site (build/docs/html/index.html): Sphinx, with numpydoc
 # for the API reference, MyST for the chapters docs/*.md and sphinx-gallery
@@ -53,7 +82,7 @@ test-rust:
 	cargo test -p bsolid-core --quiet
 	BSOLID_SIMD=baseline cargo test -p bsolid-core --quiet
 
-test-python: $(VENV)/.built
+test-python: $(VENV)/.built chromium
 	$(PY) -m pytest -q
 
 # cargo fuzz (nightly, libFuzzer) on the core: arbitrary input to the
@@ -103,5 +132,5 @@ lint: $(VENV)/.built
 	cargo fmt --all --check
 
 clean:
-	rm -rf $(VENV) target python/bsolid/*.so
+	rm -rf $(VENV) target python/bsolid/*.so viewer/node_modules $(VIEWER_BUNDLE)
 	rm -rf $(DOCS_OUT) docs/gallery

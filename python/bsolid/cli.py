@@ -257,12 +257,20 @@ def _style(args):
 
 
 def _cmd_render(args):
-    from . import plot
-
     if args.backend == "pyvista":
         from . import _extras
 
         _extras.require("pyvista", "vtk", "render --backend pyvista")
+    scene, entries, chosen = _scene_of_file(args)
+    scene.save(args.output, backend=args.backend)
+    print(f"wrote {args.output}: {_described(entries, chosen)}")
+    return 0
+
+
+def _scene_of_file(args):
+    """The scene ``render`` and ``view`` draw: the chosen splines of FILE."""
+    from . import plot
+
     entries = _read(args.file)
     chosen = _choose(entries, args.item, args.file)
     counts = [_counts_for(entries[k].spline, args.plot_points) for k in chosen]
@@ -271,9 +279,28 @@ def _cmd_render(args):
         s = entries[k].spline
         if args.lattice:
             scene = scene.add(plot.Lattice(s))
-        scene = scene.add(s, plot_points=pp, cells=args.cells, **_style(args))
-    scene.save(args.output, backend=args.backend)
-    print(f"wrote {args.output}: {_described(entries, chosen)}")
+        opt = {"field": args.field} if getattr(args, "field", None) else {}
+        scene = scene.add(s, plot_points=pp, cells=args.cells, name=entries[k].name, **opt, **_style(args))
+    return scene, entries, chosen
+
+
+def _cmd_view(args):
+    from .viewer import server
+
+    host = server.check_host(args.host, args.allow_remote)
+    scene, entries, chosen = _scene_of_file(args)
+    srv = server.ViewServer.of(scene, host=host, port=args.port, title=f"bsolid view {os.path.basename(args.file)}")
+
+    def ready(url):
+        print(f"bsolid view: {_described(entries, chosen)} at {url}", flush=True)
+        print("press Ctrl-C to stop", flush=True)
+        if not args.no_browser:
+            import webbrowser
+
+            webbrowser.open(url)
+
+    srv.run(ready)
+    print("bsolid view: stopped", flush=True)
     return 0
 
 
@@ -413,6 +440,20 @@ _PLOT_POINTS_HELP = f"samples per direction: one count or u,v,w, each from 2 to 
 _FILE_HELP = "a bsolid, geomdl or splinepy JSON file, or Wolfram text (.wl, .m)"
 
 
+def _scene_options(p, verb):
+    p.add_argument("--item", action="append", metavar="NAME|INDEX",
+                   help=f"{verb} only this spline of a model, by its stored name or its index from 0 (repeat it for several; default: all)")
+    p.add_argument("--plot-points", type=_plot_points, metavar="N|U,V,W", help=_PLOT_POINTS_HELP)
+    p.add_argument("--view-point", type=_view_point, metavar="X,Y,Z", default=[1.3, -2.4, 2.0], help="Mathematica's ViewPoint x,y,z (default 1.3,-2.4,2)")
+    p.add_argument("--lattice", action="store_true", help="draw the control lattice (the paper's Meshing)")
+    p.add_argument("--cells", action="store_true", help="draw every cell, as MakePolyhedrons does")
+    p.add_argument("--color", help="face colour (a matplotlib colour name or #rrggbb)")
+    p.add_argument("--opacity", type=_opacity, help="face opacity in [0, 1]")
+    p.add_argument("--field", choices=["det_J"], help="colour solids by a point field (interactive views: .html and view)")
+    p.add_argument("--boxed", action=argparse.BooleanOptionalAction, default=True, help="draw the bounding box (Boxed)")
+    p.add_argument("--axes", action="store_true", help="draw axes")
+
+
 def _parser():
     p = _Parser(prog="bsolid", description="B-spline and NURBS solids: information, pictures, meshes, conversions and the paper's examples.",
                                 epilog=_EPILOG)
@@ -421,24 +462,26 @@ def _parser():
     i = sub.add_parser("info", help="names, kinds, degrees, knots, domain, volume and validity of the splines in each FILE")
     i.add_argument("file", nargs="+", metavar="FILE", help=_FILE_HELP + "; several files are listed one after the other")
     i.set_defaults(func=_cmd_info)
-    r = sub.add_parser("render", help="draw the splines of FILE to a PNG, SVG or PDF",
-                       description="Draw the splines of FILE (all of them, or those chosen with --item) to a picture.")
+    r = sub.add_parser("render", help="draw the splines of FILE to a PNG, SVG or PDF, or an interactive HTML file",
+                       description="Draw the splines of FILE (all of them, or those chosen with --item) to a picture, "
+                                   "or to one self-contained interactive HTML file (.html: opens offline, no server).")
     r.add_argument("file", metavar="FILE", help=_FILE_HELP)
-    r.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.png, OUT.svg or OUT.pdf")
-    r.add_argument("--item", action="append", metavar="NAME|INDEX",
-                   help="draw only this spline of a model, by its stored name or its index from 0 (repeat it for several; default: all)")
-    r.add_argument("--plot-points", type=_plot_points, metavar="N|U,V,W", help=_PLOT_POINTS_HELP)
-    r.add_argument("--view-point", type=_view_point, metavar="X,Y,Z", default=[1.3, -2.4, 2.0], help="Mathematica's ViewPoint x,y,z (default 1.3,-2.4,2)")
-    r.add_argument("--lattice", action="store_true", help="draw the control lattice (the paper's Meshing)")
-    r.add_argument("--cells", action="store_true", help="draw every cell, as MakePolyhedrons does")
-    r.add_argument("--color", help="face colour (a matplotlib colour name or #rrggbb)")
-    r.add_argument("--opacity", type=_opacity, help="face opacity in [0, 1]")
-    r.add_argument("--boxed", action=argparse.BooleanOptionalAction, default=True, help="draw the bounding box (Boxed)")
-    r.add_argument("--axes", action="store_true", help="draw axes")
+    r.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.png, OUT.svg, OUT.pdf or OUT.html (interactive)")
+    _scene_options(r, "draw")
     r.add_argument("--size", type=_image_size, metavar="W,H", default=[720, 560], help=f"image size in pixels, width,height, each from 16 to {MAX_IMAGE_SIDE} (default 720,560)")
     r.add_argument("--backend", choices=["matplotlib", "pyvista"], default="matplotlib",
                    help="matplotlib (default) or pyvista (PNG only; needs pip install bsolid[vtk])")
     r.set_defaults(func=_cmd_render)
+    v = sub.add_parser("view", help="show the splines of FILE in the browser, to turn, cut and look into",
+                       description="Serve an interactive view of FILE on this machine (127.0.0.1, a random port and a random "
+                                   "token in the URL) and open it in the default browser. Ctrl-C stops it.")
+    v.add_argument("file", metavar="FILE", help=_FILE_HELP)
+    _scene_options(v, "show")
+    v.add_argument("--port", type=int, default=0, help="the port to listen on (default: a free one)")
+    v.add_argument("--no-browser", action="store_true", help="print the URL only; do not open a browser")
+    v.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1; another needs --allow-remote)")
+    v.add_argument("--allow-remote", action="store_true", help="allow a --host that is not the loopback address")
+    v.set_defaults(func=_cmd_view, size=[720, 560])
     e = sub.add_parser("export", help="write the mesh of a spline: .vtu/.vtk hexahedra, .stl/.obj/.ply/.off/.glb boundary",
                        description="Write the mesh of one spline of FILE. A file of several splines needs --item; a mesh with "
                                    "nothing to write (no cells, or an empty boundary) writes no file and exits with code 1.")

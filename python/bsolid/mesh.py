@@ -124,6 +124,13 @@ class _Mesh:
         self._set(points, cells, point_data, node_to_point, boundary)
         return self
 
+    def _repr_mimebundle_(self, include=None, exclude=None):
+        """In a notebook: an interactive 3-D view (extra ``bsolid[jupyter]``),
+        and the still picture (PNG) where scripts do not run."""
+        from .viewer.widget import mimebundle
+
+        return mimebundle(self, include, exclude)
+
     def __len__(self):
         return len(self.cells)
 

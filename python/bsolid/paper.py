@@ -241,17 +241,33 @@ def hollow_cylinder_step(step: int) -> BSplineSolid:
     return BSplineSolid(s.control_points, degree=2, knots=knots, weights=w)
 
 
-def figures(out_dir, fmt="png", progress=None):
-    """Write Figures 1-9 of the paper to ``out_dir`` (as ``fmt``: png, svg or
-    pdf) and an ``index.html`` gallery with each caption and the code that
-    made it. Returns the list of files written."""
-    import html
-    import os
-
+def figure(name):
+    """What Figure ``name`` of :data:`FIGURES` draws (``"fig5a"``...): a
+    :class:`bsolid.plot.Scene`, or a matplotlib Figure for the basis plots
+    (Fig. 1), made by running the figure's code."""
     import bsolid
 
     from . import plot
+
+    codes = {n: code for n, _, code in FIGURES}
+    if name not in codes:
+        raise ValueError(f"no figure {name!r}: the figures are {', '.join(codes)}")
+    ns = {"bsolid": bsolid, "np": np, "plot": plot, "paper": sys.modules[__name__]}
+    exec(codes[name], ns)  # the gallery shows exactly this code
+    return ns["scene"] if "scene" in ns else ns["fig"]
+
+
+def figures(out_dir, fmt="png", progress=None, interactive=True):
+    """Write Figures 1-9 of the paper to ``out_dir`` (as ``fmt``: png, svg or
+    pdf) and an ``index.html`` gallery with each caption and the code that
+    made it; with ``interactive`` also each scene as a self-contained
+    ``.html`` view (turn, cut and look into it in a browser). Returns the
+    list of files written."""
+    import html
+    import os
+
     from ._files import atomic_write, save_figure
+    from .plot import Scene
 
     os.makedirs(out_dir, exist_ok=True)
     written = []
@@ -259,21 +275,25 @@ def figures(out_dir, fmt="png", progress=None):
     for k, (name, caption, code) in enumerate(FIGURES):
         if progress:
             progress(k, len(FIGURES), name)
-        ns = {"bsolid": bsolid, "np": np, "plot": plot, "paper": sys.modules[__name__]}
-        exec(code, ns)  # the gallery shows exactly this code
+        what = figure(name)
         path = os.path.join(out_dir, f"{name}.{fmt}")
-        if "scene" in ns:
-            ns["scene"].save(path)
+        live = None
+        if isinstance(what, Scene):
+            what.save(path)
+            if interactive:
+                live = what.save(os.path.join(out_dir, f"{name}.html"))
+                written.append(live)
         else:
-            save_figure(ns["fig"], path)
+            save_figure(what, path)
         written.append(path)
-        entries.append((name, caption, code))
+        entries.append((name, caption, code, live is not None))
     if progress:
         progress(len(FIGURES), len(FIGURES), "index.html")
     rows = "\n".join(
         f'<figure><img src="{n}.{fmt}" alt="{html.escape(c)}"><figcaption>{html.escape(c)}'
-        f"<pre><code>{html.escape(code)}</code></pre></figcaption></figure>"
-        for n, c, code in entries
+        + (f' <a href="{n}.html">Interactive view</a>' if live else "")
+        + f"<pre><code>{html.escape(code)}</code></pre></figcaption></figure>"
+        for n, c, code, live in entries
     )
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>bsolid: the figures of the paper</title>

@@ -216,14 +216,34 @@ class Scene:
 
     __delattr__ = __setattr__
 
+    def _repr_mimebundle_(self, include=None, exclude=None):
+        """In a notebook: an interactive 3-D view (extra ``bsolid[jupyter]``),
+        and the still picture (PNG) where scripts do not run."""
+        from .viewer.widget import mimebundle
+
+        return mimebundle(self, include, exclude)
+
     def __repr__(self):
         return f"Scene({len(self.items)} items, view_point={self.view_point})"
 
     @staticmethod
-    def _entry(item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style):
-        return (item, Style().styled(**style), dict(cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines))
+    def _entry(item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, field=None, colormap=None, name=None, **style):
+        if field is not None and not (isinstance(field, str) or callable(field) or isinstance(field, (np.ndarray, list, tuple))):
+            raise TypeError(f"field must be 'det_J', a callable of points or an array of point values, got {type(field).__name__}")
+        if isinstance(field, str) and field != "det_J" and not hasattr(item, "point_data"):
+            raise ValueError(f"field must be 'det_J' or a callable of points for a spline, got {field!r}")
+        if colormap is not None:
+            import matplotlib
 
-    def add(self, item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style) -> "Scene":
+            if colormap not in matplotlib.colormaps:
+                raise ValueError(f"colormap must be a matplotlib colormap name (such as 'viridis'), got {colormap!r}")
+        if name is not None and not isinstance(name, str):
+            raise TypeError(f"name must be a string, got {type(name).__name__}")
+        opt = dict(cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines, field=field, colormap=colormap, name=name)
+        return (item, Style().styled(**style), opt)
+
+    def add(self, item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, field=None, colormap=None, name=None,
+            **style) -> "Scene":
         """A new scene with one more item, drawn with its style (``color``,
         ``opacity``, ``edgecolor``, ``linewidth``, ``pointsize``); this one is
         unchanged, so chain the calls or reassign: ``scene = scene.add(x)``.
@@ -232,8 +252,16 @@ class Scene:
         paper's MakePolyhedrons look) instead of the boundary; ``net`` /
         ``polygon`` draw a surface's control net / a curve's control polygon
         (default on); ``plot_points`` as for ``mesh``; ``knot_lines`` draws a
-        solid's knot lines as edges."""
-        entry = self._entry(item, cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines, **style)
+        solid's knot lines as edges.
+
+        For the interactive view (``save("x.html")``, notebooks, ``bsolid
+        view``): ``field`` colours the item by a point field, ``"det_J"`` or a
+        callable of points (N, 3) -> (N,) values (for a mesh also an array of
+        its point values or the name of its point data), with ``colormap``
+        (a matplotlib name, default ``"viridis"``) and a colour bar; ``name``
+        labels the item in the page's list."""
+        entry = self._entry(item, cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines, field=field,
+                            colormap=colormap, name=name, **style)
         new = object.__new__(Scene)
         for name in Scene.__slots__:
             object.__setattr__(new, name, getattr(self, name))
@@ -513,14 +541,23 @@ class Scene:
         """Render and write ``path`` (``.png``, ``.svg`` or ``.pdf``) atomically
         and reproducibly: the same scene gives the same bytes. Returns ``path``.
 
+        ``.html`` writes the interactive view instead: one self-contained file
+        (the viewer and the geometry) that opens offline (:mod:`bsolid.viewer`).
+
         ``backend="pyvista"`` renders PNG with VTK instead (extra ``bsolid[vtk]``;
         headless it needs an X server such as Xvfb): smoother shading, with depth
         peeling and multisampling off so that translucent faces do not vanish."""
         from ._files import save_figure
 
         ext = os.path.splitext(str(path))[1].lower()
+        if ext in (".html", ".htm"):
+            if backend != "matplotlib" or dpi is not None:
+                raise ValueError("an .html view takes neither dpi nor backend: it is interactive")
+            from .viewer import save_html
+
+            return save_html(path, self)
         if ext not in (".png", ".svg", ".pdf"):
-            raise ValueError(f"path must end in .png, .svg or .pdf, got {str(path)!r}")
+            raise ValueError(f"path must end in .png, .svg, .pdf or .html, got {str(path)!r}")
         if backend == "pyvista":
             if ext != ".png":
                 raise ValueError(f"the pyvista backend writes .png only, got {str(path)!r}")

@@ -174,6 +174,13 @@ class _TensorProduct:
         """Number of control points per direction."""
         return tuple(self._s.control_points.shape[:-1])
 
+    def _repr_mimebundle_(self, include=None, exclude=None):
+        """In a notebook: an interactive 3-D view (extra ``bsolid[jupyter]``),
+        and the still picture (PNG) where scripts do not run."""
+        from .viewer.widget import mimebundle
+
+        return mimebundle(self, include, exclude)
+
     def __repr__(self):
         dom = self._s.domain
         fmt = lambda d: f"[{d[0]:g}, {d[1]:g}]"
