@@ -148,6 +148,7 @@ export class View {
     }
     const first = !this.content;
     if (this.content) {
+      carryState(this.content, content);
       this.scene.remove(this.content.group);
       this.content.dispose();
     }
@@ -304,6 +305,21 @@ export class View {
     this.renderer.dispose();
     canvas.remove();
     this.overlay.dispose();
+  }
+}
+
+/** Keeps what the user set (visibility, opacity, cuts) for the items that stay (same index and name). */
+function carryState(old, content) {
+  for (const item of content.items) {
+    const before = old.items[item.index];
+    if (!before || before.name !== item.name) continue;
+    if (!before.visible) content.setVisible(item.index, false);
+    if (before.opacity !== before.opacity0) content.setOpacity(item.index, before.opacity);
+    if (before.cuts && item.cuts) {
+      before.cuts.forEach((c, d) => {
+        if (c < before.ranges[d][1]) content.setCut(item.index, d, c);
+      });
+    }
   }
 }
 
