@@ -58,7 +58,8 @@ export class Overlay {
     this.doc = doc;
     this.handlers = handlers;
     this.inputs = new Map(); // testid -> input
-    this.panel = h(doc, 'details', { class: 'bsv-panel', open: true });
+    // The item list starts folded in a small view.
+    this.panel = h(doc, 'details', { class: 'bsv-panel', open: !(el.clientWidth > 0 && el.clientWidth < 560) });
     this.views = h(doc, 'div', { class: 'bsv-views' }, VIEWS.map((name) => h(doc, 'button', {
       type: 'button',
       testid: `view-${name}`,
