@@ -261,6 +261,8 @@ def _cmd_render(args):
         from . import _extras
 
         _extras.require("pyvista", "vtk", "render --backend pyvista")
+    if args.field and os.path.splitext(args.output)[1].lower() not in (".html", ".htm"):
+        raise UsageError(f"--field colours interactive views only: write OUT.html, not {args.output}")
     scene, entries, chosen = _scene_of_file(args)
     scene.save(args.output, backend=args.backend)
     print(f"wrote {args.output}: {_described(entries, chosen)}")
