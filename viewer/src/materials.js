@@ -11,6 +11,9 @@ import { NO_CUT } from './segments.js';
 export const cutUniform = () => ({ value: new Vector3(NO_CUT, NO_CUT, NO_CUT) });
 
 const FRAGMENT_CUT = 'if ( any( greaterThan( vBsolidParam, bsolidCut ) ) ) discard;';
+// centroid: with multisampling a pixel at a triangle's edge is shaded at a
+// point inside the triangle, not at its centre, where the parameters'
+// (perspective) extrapolation can land anywhere, e.g. inside the cut.
 
 /**
  * Adds the cut to a material. `paramOf` is the vertex shader's expression of
@@ -20,10 +23,10 @@ function addCut(material, uniform, { declare, paramOf, after }) {
   material.onBeforeCompile = (shader) => {
     shader.uniforms.bsolidCut = uniform;
     shader.vertexShader = shader.vertexShader
-      .replace('#include <common>', `#include <common>\n${declare}\nvarying vec3 vBsolidParam;`)
+      .replace('#include <common>', `#include <common>\n${declare}\ncentroid varying vec3 vBsolidParam;`)
       .replace(after, `${after}\n\tvBsolidParam = ${paramOf};`);
     shader.fragmentShader = shader.fragmentShader
-      .replace('#include <common>', '#include <common>\nuniform vec3 bsolidCut;\nvarying vec3 vBsolidParam;')
+      .replace('#include <common>', '#include <common>\nuniform vec3 bsolidCut;\ncentroid varying vec3 vBsolidParam;')
       .replace('void main() {', `void main() {\n\t${FRAGMENT_CUT}`);
   };
   material.customProgramCacheKey = () => 'bsolid-cut';
