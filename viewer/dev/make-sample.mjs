@@ -4,7 +4,7 @@
 // and a grey net of points. Outputs dev/sample.bsv, dev/sample.js (base64,
 // for index.html from file://) and, when the bundle is built,
 // dev/standalone.html (everything inline, as the Python side embeds it).
-//   node dev/make-sample.mjs
+//   node dev/make-sample.mjs [--full]
 import { writeFileSync, readFileSync, existsSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import { encode, toBase64 } from '../test/encoder.js';
@@ -12,7 +12,9 @@ import { encode, toBase64 } from '../test/encoder.js';
 const here = (name) => fileURLToPath(new URL(name, import.meta.url));
 const R = 1.0; // ring radius
 const A = 0.42; // tube radius
-const TURN = 1.5 * Math.PI; // the ring's angle at u = 1
+// --full: a whole ring (u closes on itself: no end faces, the cut opens the seam too).
+const FULL = process.argv.includes('--full');
+const TURN = (FULL ? 2 : 1.5) * Math.PI; // the ring's angle at u = 1
 const TAU = 2 * Math.PI;
 
 const point = (u, v, w) => {
@@ -130,7 +132,7 @@ for (let k = 0; k < 256; k++) {
 }
 const lutBuffer = add(lut, [256, 3]);
 
-const faces = [face(2, 1, 61, 41), face(0, 0, 41, 9), face(0, 1, 41, 9)];
+const faces = FULL ? [face(2, 1, 81, 41)] : [face(2, 1, 61, 41), face(0, 0, 41, 9), face(0, 1, 41, 9)];
 const lines = [
   isoLines(0, [0, 0.25, 0.5, 0.75].map((v) => [0, v, 1]), 61, [0.85, 0.1, 0.1]),
   isoLines(1, [0, 0.25, 0.5, 0.75, 1].map((u) => [u, 0, 1]), 41, [0.1, 0.6, 0.1]),
@@ -160,7 +162,7 @@ const lo = [0, 1, 2].map((c) => Math.min(...all.filter((_, k) => k % 3 === c)));
 const hi = [0, 1, 2].map((c) => Math.max(...all.filter((_, k) => k % 3 === c)));
 
 const manifest = {
-  scene: { view_point: [1.3, -2.4, 2.0], boxed: true, axes: false, image_size: [720, 560], lighting: true, title: 'three-quarter torus (synthetic)', bounds: [lo, hi] },
+  scene: { view_point: [1.3, -2.4, 2.0], boxed: true, axes: false, image_size: [720, 560], lighting: true, title: FULL ? 'solid torus (synthetic)' : 'three-quarter torus (synthetic)', bounds: [lo, hi] },
   fields: [{ name: 'det J', range, lut: lutBuffer }],
   items: [
     {

@@ -112,3 +112,37 @@ export function capMesh(volume, d, c) {
   }
   return { positions, normals, params, values, indices, shape: [na, nb] };
 }
+
+/**
+ * Which directions of a volume close on themselves (a periodic direction,
+ * e.g. around a full ring): its first and last slices coincide (within
+ * `tol` of the grid's extent). Cutting such a direction exposes the seam
+ * too, which no boundary part covers: the page caps it as well.
+ */
+export function closedDirections({ shape, positions: P }, tol = 1e-5) {
+  let extent = 0;
+  for (let x = 0; x < 3; x++) {
+    let lo = Infinity;
+    let hi = -Infinity;
+    for (let n = x; n < P.length; n += 3) {
+      lo = Math.min(lo, P[n]);
+      hi = Math.max(hi, P[n]);
+    }
+    extent = Math.max(extent, hi - lo);
+  }
+  const stride = [shape[1] * shape[2], shape[2], 1];
+  return [0, 1, 2].map((d) => {
+    if (shape[d] < 3 || !(extent > 0)) return false;
+    const [a, b] = [0, 1, 2].filter((k) => k !== d);
+    const last = (shape[d] - 1) * stride[d];
+    for (let j = 0; j < shape[a]; j++) {
+      for (let k = 0; k < shape[b]; k++) {
+        const g = j * stride[a] + k * stride[b];
+        for (let x = 0; x < 3; x++) {
+          if (Math.abs(P[3 * g + x] - P[3 * (g + last) + x]) > tol * extent) return false;
+        }
+      }
+    }
+    return true;
+  });
+}

@@ -5,7 +5,7 @@ import {
 } from 'three';
 import { LineSegments2 } from 'three/examples/jsm/lines/LineSegments2.js';
 import { LineSegmentsGeometry } from 'three/examples/jsm/lines/LineSegmentsGeometry.js';
-import { capMesh } from './cap.js';
+import { capMesh, closedDirections } from './cap.js';
 import { linearColors, mapValues } from './colormap.js';
 import { boxEdges, cutVector, NO_CUT, paramsVec3 } from './segments.js';
 import { boxMaterial, cutUniform, lineMaterial, meshMaterial, pointsMaterial, setOpacity } from './materials.js';
@@ -63,6 +63,7 @@ export class Content {
         field: vol.field ?? null,
         color: vol.color || item.parts.find((p) => p.kind === 'mesh')?.color || [0.7, 0.7, 0.7],
       };
+      state.volume.closed = closedDirections(state.volume);
       state.ranges = [0, 1, 2].map((d) => {
         const dom = item.domain && item.domain[d];
         return Array.isArray(dom) && dom.length === 2 ? [dom[0], dom[1]] : [samples[d][0], samples[d][samples[d].length - 1]];
@@ -175,11 +176,12 @@ export class Content {
   #updateCap(item, d) {
     const c = item.cuts[d];
     const old = item.caps[d];
-    const wanted = c < item.ranges[d][1];
-    if (!wanted) {
+    if (!(c < item.ranges[d][1])) {
       if (old) {
-        item.group.remove(old.object);
-        old.object.geometry.dispose();
+        for (const object of old.objects) {
+          item.group.remove(object);
+          object.geometry.dispose();
+        }
         old.material.dispose();
         item.caps[d] = null;
       }
@@ -192,35 +194,39 @@ export class Content {
       return;
     }
     const vol = item.volume;
-    const mesh = capMesh(vol, d, c);
+    const cap = old || (() => {
+      const uniform = cutUniform();
+      const material = meshMaterial({
+        color: vol.color, opacity: item.opacity, vertexColors: vol.field !== null && !!vol.values, flat: false, lighting: this.lighting, cut: uniform,
+      });
+      // The cap at c, and for a closed direction the seam at its start, which the cut opens too.
+      const objects = (vol.closed[d] ? [0, 1] : [0]).map(() => new Mesh(new BufferGeometry(), material));
+      item.group.add(...objects);
+      return { objects, material, uniform, c };
+    })();
+    const at = [c, item.ranges[d][0]];
+    cap.objects.forEach((object, k) => {
+      const mesh = capMesh(vol, d, at[k]);
+      object.geometry.dispose();
+      object.geometry = this.#capGeometry(mesh, vol.field);
+      object.userData.pick = { item: item.index, params: mesh.params, ndir: 3, values: mesh.values, field: vol.field, positions: mesh.positions, cut: cap.uniform };
+    });
+    cap.c = c;
+    cap.uniform.value.fromArray(vals);
+    item.caps[d] = cap;
+  }
+
+  #capGeometry(mesh, field) {
     const geometry = new BufferGeometry();
     geometry.setAttribute('position', new BufferAttribute(mesh.positions, 3));
     geometry.setAttribute('normal', new BufferAttribute(mesh.normals, 3));
     geometry.setAttribute('bsolidParam', new BufferAttribute(mesh.params, 3));
     geometry.setIndex(new BufferAttribute(mesh.indices, 1));
-    const field = vol.field;
     if (field !== null && mesh.values) {
       const f = this.fields[field];
       geometry.setAttribute('color', new BufferAttribute(mapValues(mesh.values, f.lut, f.range), 3));
     }
-    if (old) {
-      // Same material and uniform, new geometry.
-      old.object.geometry.dispose();
-      old.object.geometry = geometry;
-      old.object.userData.pick = { item: item.index, params: mesh.params, ndir: 3, values: mesh.values, field, positions: mesh.positions, cut: old.uniform };
-      old.c = c;
-      old.uniform.value.fromArray(vals);
-      return;
-    }
-    const uniform = cutUniform();
-    uniform.value.fromArray(vals);
-    const material = meshMaterial({
-      color: vol.color, opacity: item.opacity, vertexColors: field !== null && !!mesh.values, flat: false, lighting: this.lighting, cut: uniform,
-    });
-    const object = new Mesh(geometry, material);
-    object.userData.pick = { item: item.index, params: mesh.params, ndir: 3, values: mesh.values, field, positions: mesh.positions, cut: uniform };
-    item.caps[d] = { object, material, uniform, c };
-    item.group.add(object);
+    return geometry;
   }
 
   /** The meshes that picking may hit (visible items' meshes with params, and the caps). */
@@ -229,7 +235,7 @@ export class Content {
     for (const item of this.items) {
       if (!item.visible) continue;
       for (const p of item.parts) if (p.object.isMesh && p.object.userData.pick && p.material.opacity > 0) out.push(p.object);
-      for (const cap of item.caps) if (cap && cap.material.opacity > 0) out.push(cap.object);
+      for (const cap of item.caps) if (cap && cap.material.opacity > 0) out.push(...cap.objects);
     }
     return out;
   }

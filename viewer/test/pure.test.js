@@ -194,3 +194,17 @@ test('segments: box edges, params as vec3, cut vectors', () => {
   assert.equal(paramsVec3(p3, 3), p3);
   assert.deepEqual(cutVector([0.5, 1, 2], [[0, 1], [0, 1], [0, 2]]), [0.5, NO_CUT, NO_CUT]);
 });
+
+test('closed directions: a grid whose first and last slices coincide', async () => {
+  const { closedDirections } = await import('../src/cap.js');
+  const shape = [5, 4, 3];
+  const positions = new Float32Array(60 * 3);
+  let n = 0;
+  for (let i = 0; i < 5; i++) for (let j = 0; j < 4; j++) for (let k = 0; k < 3; k++) {
+    const a = (2 * Math.PI * i) / 4; // u closes: slice 4 = slice 0
+    const r = 2 + 0.5 * (k / 2) * Math.cos((2 * Math.PI * j) / 3); // v too
+    positions.set([r * Math.cos(a), r * Math.sin(a), 0.5 * (k / 2) * Math.sin((2 * Math.PI * j) / 3)], 3 * n++);
+  }
+  assert.deepEqual(closedDirections({ shape, positions }), [true, true, false]);
+  assert.deepEqual(closedDirections(volume()), [false, false, false]);
+});
