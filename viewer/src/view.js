@@ -76,7 +76,7 @@ export class View {
     const markerGeometry = new BufferGeometry();
     markerGeometry.setAttribute('position', new BufferAttribute(new Float32Array(3), 3));
     this.marker = new Points(markerGeometry, pointsMaterial({ color: [0.85, 0.1, 0.1], size: 9, pixelRatio: this.renderer.getPixelRatio(), opacity: 1 }));
-    this.marker.material.depthTest = false;
+    Object.assign(this.marker.material, { depthTest: false, depthWrite: false, transparent: true }); // drawn last, over everything
     this.marker.renderOrder = 10;
     this.marker.frustumCulled = false;
     this.marker.visible = false;
