@@ -2,7 +2,7 @@
 // exceed the item's cut values are discarded (a `bsolidParam` attribute,
 // a shared `bsolidCut` uniform).
 import {
-  Color, DoubleSide, LineBasicMaterial, MeshBasicMaterial, MeshStandardMaterial, PointsMaterial, SRGBColorSpace, Vector3,
+  Color, DoubleSide, LineBasicMaterial, MeshBasicMaterial, MeshPhongMaterial, PointsMaterial, SRGBColorSpace, Vector3,
 } from 'three';
 import { LineMaterial } from 'three/examples/jsm/lines/LineMaterial.js';
 import { NO_CUT } from './segments.js';
@@ -37,7 +37,7 @@ export const srgb = (rgb) => new Color().setRGB(rgb[0], rgb[1], rgb[2], SRGBColo
 
 /** The material of a mesh part. */
 export function meshMaterial({ color, opacity, vertexColors, flat, lighting, cut }) {
-  const Material = lighting ? MeshStandardMaterial : MeshBasicMaterial;
+  const Material = lighting ? MeshPhongMaterial : MeshBasicMaterial;
   const options = {
     color: vertexColors ? 0xffffff : srgb(color),
     vertexColors,
@@ -46,7 +46,8 @@ export function meshMaterial({ color, opacity, vertexColors, flat, lighting, cut
     polygonOffsetFactor: 1,
     polygonOffsetUnits: 1,
   };
-  if (lighting) Object.assign(options, { roughness: 0.55, metalness: 0, flatShading: flat });
+  // Mostly diffuse, as the still pictures (plot.Scene: two-sided Lambert), with a faint highlight.
+  if (lighting) Object.assign(options, { specular: 0x181818, shininess: 40, flatShading: flat });
   const material = new Material(options);
   setOpacity(material, opacity);
   if (cut) addCut(material, cut, { declare: 'attribute vec3 bsolidParam;', paramOf: 'bsolidParam', after: '#include <begin_vertex>' });

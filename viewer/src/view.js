@@ -14,6 +14,7 @@ import { Overlay } from './ui.js';
 import { pointsMaterial } from './materials.js';
 
 const CLICK_SLOP = 4; // CSS pixels a click may move and stay a click
+const KEY_OFFSET = new Vector3(-0.4, 0.3, 0.9);
 
 function dirIndex(dir) {
   const d = typeof dir === 'number' ? dir : DIRS.indexOf(String(dir));
@@ -48,17 +49,16 @@ export class View {
     this.camera = new PerspectiveCamera(30, 1, 0.01, 1000);
     this.camera.up.set(0, 0, 1);
     this.scene.add(this.camera);
-    // Lights as in the still pictures: ambient, a headlight, a key light from the upper left (camera space).
-    this.scene.add(new AmbientLight(0xffffff, 0.55));
-    // Each directional light shines from the camera's origin towards its target (camera space).
-    const head = new DirectionalLight(0xffffff, 1.6);
-    head.target.position.set(0, 0, -1);
-    const key = new DirectionalLight(0xffffff, 0.9);
-    key.target.position.set(1, -1, -1.6); // from the upper left, in front
-    for (const light of [head, key]) {
-      light.position.set(0, 0, 0);
-      this.camera.add(light, light.target);
-    }
+    // Lights as in the still pictures (plot.Scene._shade): an ambient term, a
+    // headlight, and a key light from the upper left of the view direction
+    // (placed in render()). Intensities in three.js's units (pi = full).
+    this.scene.add(new AmbientLight(0xffffff, 0.75));
+    this.headlight = new DirectionalLight(0xffffff, 1.25);
+    this.headlight.position.set(0, 0, 0);
+    this.headlight.target.position.set(0, 0, -1);
+    this.camera.add(this.headlight, this.headlight.target);
+    this.keylight = new DirectionalLight(0xffffff, 1.1);
+    this.scene.add(this.keylight, this.keylight.target);
 
     this.resolution = new Vector2(1, 1);
     this.controls = new OrbitControls(this.camera, canvas);
@@ -110,6 +110,12 @@ export class View {
   /** Draws a frame now. */
   render() {
     if (this.disposed || !this.content) return;
+    // The key light: from the view direction plus (-0.4, 0.3, 0.9) (world), as in the stills.
+    const target = this.controls.target;
+    const toEye = this.camera.position.clone().sub(target).normalize();
+    this.keylight.target.position.copy(target);
+    this.keylight.position.copy(target).add(toEye.add(KEY_OFFSET).normalize());
+    this.keylight.target.updateMatrixWorld();
     this.renderer.render(this.scene, this.camera);
     this.frames += 1;
     if (this.frames === 1) this.el.dataset.bsolidReady = '1';
