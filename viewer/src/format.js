@@ -139,7 +139,7 @@ export function validateScene(manifest, arrays) {
       const where = `${at}.parts[${j}]`;
       if (p === null || typeof p !== 'object') fail(`${where} is not an object`);
       const [n] = checkBuffer(manifest, p.positions, `${where}.positions`, 'float32', [null, 3]);
-      if (p.params !== undefined) checkBuffer(manifest, p.params, `${where}.params`, 'float32', [n, null]);
+      if (p.params !== undefined && p.params !== null) checkBuffer(manifest, p.params, `${where}.params`, 'float32', [n, null]);
       if (p.kind === 'mesh') {
         if (p.normals !== undefined && p.normals !== null) checkBuffer(manifest, p.normals, `${where}.normals`, 'float32', [n, 3]);
         checkBuffer(manifest, p.indices, `${where}.indices`, 'uint32', [null, 3]);
