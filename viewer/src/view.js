@@ -309,6 +309,7 @@ export class View {
     this.marker.geometry.dispose();
     this.marker.material.dispose();
     this.renderer.dispose();
+    this.renderer.forceContextLoss(); // browsers keep few live contexts (a notebook re-runs cells)
     canvas.remove();
     this.overlay.dispose();
   }
