@@ -23,6 +23,9 @@ function dirIndex(dir) {
 }
 
 export class View {
+  #pending = 0; // the scheduled animation frame
+  #updates = 0; // the latest update() call: an earlier one that ends later is dropped
+
   constructor(el, host = {}) {
     this.el = el;
     this.host = host;
@@ -30,15 +33,13 @@ export class View {
     this.content = null;
     this.fit = null;
     this.disposed = false;
-    this.#pending = 0;
 
     if (el.ownerDocument.defaultView.getComputedStyle(el).position === 'static') el.style.position = 'relative';
     el.style.overflow = 'hidden';
     this.autoHeight = el.clientHeight === 0;
 
     this.renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, alpha: false });
-    this.renderer.setPixelRatio(el.ownerDocument.defaultView.devicePixelRatio || 1);
-    this.renderer.setClearColor(0xffffff, 1);
+    this.renderer.setPixelRatio(Math.min(el.ownerDocument.defaultView.devicePixelRatio || 1, 2));
     const canvas = this.renderer.domElement;
     canvas.style.cssText = 'display: block; position: absolute; inset: 0; width: 100%; height: 100%; outline: none; touch-action: none;';
     canvas.dataset.testid = 'canvas';
@@ -96,8 +97,6 @@ export class View {
     this.resize();
   }
 
-  #pending;
-
   /** Schedules one frame (coalesced). */
   requestRender() {
     if (this.#pending || this.disposed) return;
@@ -115,7 +114,6 @@ export class View {
     const toEye = this.camera.position.clone().sub(target).normalize();
     this.keylight.target.position.copy(target);
     this.keylight.position.copy(target).add(toEye.add(KEY_OFFSET).normalize());
-    this.keylight.target.updateMatrixWorld();
     this.renderer.render(this.scene, this.camera);
     this.frames += 1;
     if (this.frames === 1) this.el.dataset.bsolidReady = '1';
@@ -143,12 +141,14 @@ export class View {
 
   /** Replaces the geometry with a new blob (keeps the camera, once it is placed). */
   async update(data) {
+    const ticket = ++this.#updates;
     let content;
     try {
       const decoded = await decode(await data);
-      if (this.disposed) return;
+      if (this.disposed || ticket !== this.#updates) return;
       content = new Content(decoded, { resolution: this.resolution, pixelRatio: this.renderer.getPixelRatio() });
     } catch (e) {
+      if (this.disposed || ticket !== this.#updates) return;
       this.fail(e);
       throw e;
     }
