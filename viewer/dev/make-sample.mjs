@@ -48,6 +48,8 @@ function normalAt(u, v, w, dir) {
   const dd = diff(dir);
   const out = (p[dir] > 0.5 ? 1 : -1) * Math.sign(n[0] * dd[0] + n[1] * dd[1] + n[2] * dd[2]);
   const len = Math.hypot(...n);
+  // On the tube's axis (w = 0) the end faces' normals are 0 / 0 = NaN, left
+  // so on purpose: the page repairs them (normals.js).
   return n.map((x) => (out * x) / len);
 }
 

@@ -7,6 +7,7 @@ import { LineSegments2 } from 'three/examples/jsm/lines/LineSegments2.js';
 import { LineSegmentsGeometry } from 'three/examples/jsm/lines/LineSegmentsGeometry.js';
 import { capMesh, closedDirections } from './cap.js';
 import { linearColors, mapValues } from './colormap.js';
+import { repairNormals } from './normals.js';
 import { boxEdges, cutVector, NO_CUT, paramsVec3 } from './segments.js';
 import { boxMaterial, cutUniform, lineMaterial, meshMaterial, pointsMaterial, setOpacity } from './materials.js';
 
@@ -96,7 +97,7 @@ export class Content {
       const geometry = new BufferGeometry();
       geometry.setAttribute('position', new BufferAttribute(positions, 3));
       const hasNormals = part.normals !== undefined && part.normals !== null;
-      if (hasNormals) geometry.setAttribute('normal', new BufferAttribute(A[part.normals], 3));
+      if (hasNormals) geometry.setAttribute('normal', new BufferAttribute(repairNormals(positions, A[part.indices], A[part.normals]), 3));
       geometry.setIndex(new BufferAttribute(A[part.indices], 1));
       const field = part.field !== undefined && part.field !== null ? part.field : null;
       const values = field !== null ? A[part.values] : null;

@@ -208,3 +208,16 @@ test('closed directions: a grid whose first and last slices coincide', async () 
   assert.deepEqual(closedDirections({ shape, positions }), [true, true, false]);
   assert.deepEqual(closedDirections(volume()), [false, false, false]);
 });
+
+test('normals: zero and NaN normals repaired from their triangles, good ones kept', async () => {
+  const { repairNormals } = await import('../src/normals.js');
+  // a fan around the origin in the plane z = 0, counter-clockwise from +z
+  const positions = new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0, -1, 0, 0]);
+  const indices = new Uint32Array([0, 1, 2, 0, 2, 3]);
+  const good = new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1]);
+  assert.equal(repairNormals(positions, indices, good), good);
+  const bad = new Float32Array([0, 0, 0, 0, 0, 1, NaN, NaN, NaN, 0, 0, 1]);
+  const fixed = repairNormals(positions, indices, bad);
+  assert.notEqual(fixed, bad);
+  assert.deepEqual(Array.from(fixed), [0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1]);
+});
