@@ -122,7 +122,7 @@ bench: $(VENV)/.built
 # x86-64 code with the kernels' AVX2+FMA and AVX-512 copies chosen at run
 # time, so it runs on any x86-64 CPU. Then its machine code is checked and it is installed in a
 # fresh venv, with no Rust on PATH, for a smoke test (scripts/wheel_check.sh).
-wheel: $(VENV)/.venv-ok
+wheel: $(VENV)/.venv-ok $(VIEWER_BUNDLE)
 	rm -f dist/bsolid-*.whl
 	$(VENV)/bin/maturin build --release --out dist
 	scripts/wheel_check.sh dist/bsolid-*.whl

@@ -101,6 +101,10 @@ def main() -> int:
         f"({total} values, {differ} of them not bit-identical: "
         + ("FMA rounding, so the AVX2+FMA copy ran by default)" if differ else "the same copy ran)")
     )
+    import bsolid.viewer
+
+    page = bsolid.viewer.to_html(bsolid.shapes.torus())  # the front-end's bundle ships in the wheel
+    print(f"the viewer's bundle is in the wheel ({len(bsolid.viewer.bundle())} bytes); a torus's page is {len(page)} bytes")
     print("smoke test passed")
     return 0
 

@@ -70,7 +70,7 @@ def test_render_export_convert(examples, tmp_path):
     "args, message",
     [
         (["info", "missing.json"], "bsolid info: missing.json: cannot be read"),
-        (["render", "{ex}/torus.json", "-o", "x.gif"], "bsolid render: path must end in .png, .svg or .pdf"),
+        (["render", "{ex}/torus.json", "-o", "x.gif"], "bsolid render: path must end in .png, .svg, .pdf or .html"),
         (["render", "{ex}/torus.json", "-o", "x.png", "--view-point", "1,2"], "bsolid render: argument --view-point: view_point must be 3 finite numbers, not all zero, got [1.0, 2.0]"),
         (["render", "{ex}/torus.json", "-o", "x.png", "--opacity", "3"], "bsolid render: argument --opacity: must be in [0, 1], got 3"),
         (["render", "{ex}/torus.json"], "bsolid render: the following arguments are required: -o/--output"),

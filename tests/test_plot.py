@@ -89,7 +89,9 @@ def test_basis_plots(tmp_path):
 def test_paper_figures_and_gallery(tmp_path):
     files = paper.figures(tmp_path)
     names = sorted(os.path.basename(f) for f in files)
-    assert "index.html" in names and len(names) == len(paper.FIGURES) + 1
+    scenes = [n for n, _, _ in paper.FIGURES if not n.startswith("fig1")]  # Fig. 1 is a basis plot
+    assert "index.html" in names and len(names) == len(paper.FIGURES) + len(scenes) + 1
+    assert {f"{n}.html" for n in scenes} <= set(names)  # each scene's interactive view
     for n in ["fig1a.png", "fig4b.png", "fig5a.png", "fig6a.png", "fig7d.png", "fig8a.png", "fig9a.png"]:
         img = mpimg.imread(tmp_path / n)[..., :3]
         assert img.std() > 0.05, f"{n} is not blank"
@@ -97,6 +99,7 @@ def test_paper_figures_and_gallery(tmp_path):
     for name, caption, code in paper.FIGURES:
         assert f'src="{name}.png"' in html
     assert "make_polyhedrons" in html and "Fig. 9" in html
+    assert all(f'href="{n}.html"' in html for n in scenes)
 
 
 def test_hollow_cylinder_steps_end_exact():
@@ -116,7 +119,7 @@ def test_hollow_cylinder_steps_end_exact():
         (lambda: plot.Scene().add(shapes.box(), colour="red"), TypeError, r"unknown style option"),
         (lambda: plot.Scene().add("torus").figure(), TypeError, r"cannot draw a str"),
         (lambda: plot.Scene().figure(), ValueError, r"the scene is empty"),
-        (lambda: plot.Scene().add(shapes.box()).save("x.gif"), ValueError, r"path must end in .png, .svg or .pdf"),
+        (lambda: plot.Scene().add(shapes.box()).save("x.gif"), ValueError, r"path must end in .png, .svg, .pdf or .html"),
     ],
 )
 def test_bad_input(call, exc, match):
