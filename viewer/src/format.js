@@ -126,7 +126,8 @@ export function validateScene(manifest, arrays) {
   fields.forEach((f, i) => {
     const where = `fields[${i}]`;
     if (f === null || typeof f !== 'object') fail(`${where} is not an object`);
-    checkBuffer(manifest, f.lut, `${where}.lut`, 'uint8', [256, 3]);
+    const [K] = checkBuffer(manifest, f.lut, `${where}.lut`, 'uint8', [null, 3]);
+    if (K < 1) fail(`${where}.lut is empty`);
     if (!Array.isArray(f.range) || f.range.length !== 2 || !f.range.every(Number.isFinite)) fail(`${where}: range is not two numbers`);
   });
   const items = manifest.items === undefined ? [] : manifest.items;

@@ -82,9 +82,9 @@ export class Overlay {
     if (content.scene.title) rows.push(h(doc, 'div', { class: 'bsv-title', textContent: String(content.scene.title) }));
     for (const item of content.items) {
       const i = item.index;
-      const visible = this.#input(`visible-${i}`, { type: 'checkbox', checked: item.visible, title: 'visible', onchange: (e) => handlers.onVisible(i, e.target.checked) });
+      const visible = this.#input(`visible-${i}`, { type: 'checkbox', checked: item.visible, title: `${item.name}: visible`, onchange: (e) => handlers.onVisible(i, e.target.checked) });
       const opacity = this.#input(`opacity-${i}`, {
-        type: 'range', min: 0, max: 1, step: 0.01, value: item.opacity, title: 'opacity',
+        type: 'range', min: 0, max: 1, step: 0.01, value: item.opacity, title: `${item.name}: opacity`,
         oninput: (e) => handlers.onOpacity(i, Number(e.target.value)),
       });
       const children = [
@@ -94,7 +94,7 @@ export class Overlay {
       if (item.ranges) {
         item.ranges.forEach(([lo, hi], d) => {
           const cut = this.#input(`cut-${i}-${DIRS[d]}`, {
-            type: 'range', min: lo, max: hi, step: (hi - lo) / 1000 || 'any', value: item.cuts[d], title: `cut ${DIRS[d]} <= value`,
+            type: 'range', min: lo, max: hi, step: (hi - lo) / 1000 || 'any', value: item.cuts[d], title: `${item.name}: cut to ${DIRS[d]} <= value`,
             oninput: (e) => handlers.onCut(i, d, Number(e.target.value)),
           });
           children.push(h(doc, 'div', { class: 'bsv-row' }, [h(doc, 'span', { textContent: `cut ${DIRS[d]}` }), cut]));
@@ -106,7 +106,7 @@ export class Overlay {
   }
 
   #input(testid, props) {
-    const input = h(this.doc, 'input', { testid, ...props });
+    const input = h(this.doc, 'input', { testid, 'aria-label': props.title, ...props });
     this.inputs.set(testid, input);
     return input;
   }
