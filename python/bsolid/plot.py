@@ -219,7 +219,7 @@ class Scene:
     def _repr_mimebundle_(self, include=None, exclude=None):
         """In a notebook: an interactive 3-D view (extra ``bsolid[jupyter]``),
         and the still picture (PNG) where scripts do not run."""
-        from .viewer.widget import mimebundle
+        from .viewer.notebook import mimebundle
 
         return mimebundle(self, include, exclude)
 

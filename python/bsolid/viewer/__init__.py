@@ -8,7 +8,7 @@ three hosts:
   FILE -o x.html``: the bundle and the geometry in one file that opens from
   ``file://`` with no server and no network;
 - ``bsolid view FILE``: a local server on 127.0.0.1 (:mod:`bsolid.viewer.server`);
-- a notebook widget, :func:`widget` (extra ``bsolid[jupyter]``), and the
+- a notebook widget, :func:`widget` (extra ``bsolid[jupyter]``, :mod:`bsolid.viewer.notebook`), and the
   ``_repr_mimebundle_`` of splines, meshes and scenes.
 
 The geometry travels as binary arrays (docs/viewer-format.md).
@@ -96,6 +96,6 @@ def widget(obj, **scene_options):
     """A notebook widget (anywidget, extra ``bsolid[jupyter]``) showing a
     scene, a spline or a mesh; ``scene_options`` make a new scene
     (``view_point=``, ``boxed=``...) around a single item."""
-    from .widget import Viewer
+    from .notebook import Viewer
 
     return Viewer(obj, **scene_options)

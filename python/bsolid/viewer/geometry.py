@@ -1,6 +1,6 @@
 """A scene as the viewer draws it: one BSV1 blob (docs/viewer-format.md).
 
-Solids and surfaces come from :mod:`bsolid._shell` (their faces sampled
+Solids and surfaces come from ``bsolid._shell`` (their faces sampled
 directly, exact normals), so a view costs plot points squared; a hex mesh is
 built only for ``cells=True``. Every array travels as float32 / uint32 /
 uint8 in the body, the manifest carries names, styles and offsets.
