@@ -47,11 +47,13 @@ chromium:
 	@test -x $(CHROMIUM) || { $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq chromium; }
 
 # Build the Rust extension and install the package (editable) with its test extras.
-$(VENV)/.built: $(VENV)/.venv-ok $(RUST_SRC) pyproject.toml $(VIEWER_BUNDLE)
+# (the editable install reads the bundle from the tree: built first, it never
+# makes the extension rebuild)
+$(VENV)/.built: $(VENV)/.venv-ok $(RUST_SRC) pyproject.toml | $(VIEWER_BUNDLE)
 	$(VENV)/bin/maturin develop --release --extras test,bench -q
 	touch $@
 
-demo: $(VENV)/.built
+demo: $(VENV)/.built $(VIEWER_BUNDLE)
 	$(PY) -m bsolid.paper
 	$(VENV)/bin/bsolid paper --out out/paper
 	@echo "open out/paper/index.html for the gallery"
@@ -70,7 +72,7 @@ $(VENV)/.docs: $(VENV)/.venv-ok pyproject.toml
 	$(PY) -m pip install -q -r $(VENV)/docs-requirements.txt
 	touch $@
 
-docs: $(VENV)/.built $(VENV)/.docs
+docs: $(VENV)/.built $(VENV)/.docs $(VIEWER_BUNDLE)
 	$(VENV)/bin/sphinx-build -W --keep-going -E -q -b html docs $(DOCS_OUT)/html
 	@echo "open $(DOCS_OUT)/html/index.html"
 
@@ -82,7 +84,7 @@ test-rust:
 	cargo test -p bsolid-core --quiet
 	BSOLID_SIMD=baseline cargo test -p bsolid-core --quiet
 
-test-python: $(VENV)/.built chromium
+test-python: $(VENV)/.built $(VIEWER_BUNDLE) chromium
 	$(PY) -m pytest -q
 
 # cargo fuzz (nightly, libFuzzer) on the core: arbitrary input to the
