@@ -176,7 +176,8 @@ def _volume(body, solid, ts, field, fields_vals):
             t[-1] = hi
         vs.append(t)
     pts = solid.evaluate_grid(*vs).reshape(-1, 3)
-    vol = {"shape": [len(t) for t in vs], "positions": body.add(pts, np.float32), "samples": [body.add(t, np.float32) for t in vs]}
+    vol = {"shape": [len(t) for t in vs], "positions": body.add(pts, np.float32), "samples": [body.add(t, np.float32) for t in vs],
+           "closed": [bool(c) for c in solid.closed]}
     vals = None
     if field is not None:
         det = _det_grid(solid, vs).ravel() if isinstance(field, str) else None
