@@ -9,6 +9,7 @@ export const DTYPES = {
   float32: Float32Array,
   uint32: Uint32Array,
   uint8: Uint8Array,
+  float64: Float64Array, // the exact net of an editable item ("edit")
 };
 
 function fail(message) {
@@ -78,10 +79,11 @@ export function decodeSync(bytes) {
     const where = `buffers[${i}]`;
     if (b === null || typeof b !== 'object') fail(`${where} is not an object`);
     const Type = Object.hasOwn(DTYPES, b.dtype) ? DTYPES[b.dtype] : undefined;
-    if (!Type) fail(`${where}: unknown dtype ${JSON.stringify(b.dtype)} (expected float32, uint32 or uint8)`);
+    if (!Type) fail(`${where}: unknown dtype ${JSON.stringify(b.dtype)} (expected float32, uint32, uint8 or float64)`);
     if (!isCount(b.offset)) fail(`${where}: offset ${JSON.stringify(b.offset)} is not a non-negative integer`);
     if (!isCount(b.length)) fail(`${where}: length ${JSON.stringify(b.length)} is not a non-negative integer`);
-    if (b.offset % 4 !== 0) fail(`${where}: offset ${b.offset} is not a multiple of 4`);
+    const align = Math.max(4, Type.BYTES_PER_ELEMENT);
+    if (b.offset % align !== 0) fail(`${where}: offset ${b.offset} is not a multiple of ${align}`);
     if (b.offset + b.length > bodyLength) {
       fail(`${where}: bytes ${b.offset}..${b.offset + b.length} lie beyond the body (${bodyLength} bytes)`);
     }
@@ -92,7 +94,8 @@ export function decodeSync(bytes) {
     }
     const start = u8.byteOffset + bodyStart + b.offset;
     if (start % Type.BYTES_PER_ELEMENT === 0) return new Type(u8.buffer, start, count);
-    // The caller's bytes sit at an unaligned address: copy this buffer out.
+    // The caller's bytes sit at an unaligned address (or, for float64, the
+    // body itself starts at a multiple of 4 only): copy this buffer out.
     return new Type(u8.slice(bodyStart + b.offset, bodyStart + b.offset + b.length).buffer);
   });
 
@@ -181,4 +184,35 @@ export function validateScene(manifest, arrays) {
       }
     }
   });
+  if (manifest.edit !== undefined && manifest.edit !== null) validateEdit(manifest, arrays, items);
+}
+
+/** The editable item (docs/edit-protocol.md): the exact net, float64, C order. */
+function validateEdit(manifest, arrays, items) {
+  const e = manifest.edit;
+  const where = 'edit';
+  if (typeof e !== 'object' || Array.isArray(e)) fail(`${where} is not an object`);
+  if (!Number.isInteger(e.item) || e.item < 0 || e.item >= items.length) fail(`${where}: item ${JSON.stringify(e.item)} does not exist`);
+  if (!Array.isArray(e.shape) || e.shape.length !== 3 || !e.shape.every((k) => Number.isInteger(k) && k >= 1)) {
+    fail(`${where}: shape ${JSON.stringify(e.shape)} is not three positive integers`);
+  }
+  const total = e.shape[0] * e.shape[1] * e.shape[2];
+  checkBuffer(manifest, e.points, `${where}.points`, 'float64', [total, 3]);
+  checkBuffer(manifest, e.weights, `${where}.weights`, 'float64', [total]);
+  const w = arrays[e.weights];
+  for (let k = 0; k < w.length; k++) {
+    if (!(w[k] > 0 && Number.isFinite(w[k]))) fail(`${where}.weights[${k}] = ${w[k]} is not a finite positive number`);
+  }
+  const p = arrays[e.points];
+  for (let k = 0; k < p.length; k++) {
+    if (!Number.isFinite(p[k])) fail(`${where}.points: coordinate ${k} is not finite`);
+  }
+  if (e.rational !== undefined && typeof e.rational !== 'boolean') fail(`${where}: rational is not true or false`);
+  if (e.degree !== undefined && !(Array.isArray(e.degree) && e.degree.length === 3 && e.degree.every(isCount))) {
+    fail(`${where}: degree ${JSON.stringify(e.degree)} is not three non-negative integers`);
+  }
+  if (e.domain !== undefined && !(Array.isArray(e.domain) && e.domain.length === 3
+      && e.domain.every((r) => Array.isArray(r) && r.length === 2 && r.every(Number.isFinite) && r[0] < r[1]))) {
+    fail(`${where}: domain ${JSON.stringify(e.domain)} is not three increasing pairs`);
+  }
 }

@@ -5,12 +5,13 @@ const DTYPE_OF = new Map([
   [Float32Array, 'float32'],
   [Uint32Array, 'uint32'],
   [Uint8Array, 'uint8'],
+  [Float64Array, 'float64'],
 ]);
 
 /**
  * Encodes a manifest and typed arrays to a BSV1 blob (Uint8Array).
  * `buffers`: [{array, shape}] in order; their manifest entries are made here,
- * each at the next multiple of 4 bytes (plus `gap` extra bytes before each, to
+ * each at the next multiple of 4 bytes (8 for float64) (plus `gap` extra bytes before each, to
  * test offsets). `patch(entry, i)` may spoil an entry after it is made.
  */
 export function encode(manifest, buffers, { gap = 0, patch, version = VERSION, magic = MAGIC } = {}) {
@@ -18,7 +19,8 @@ export function encode(manifest, buffers, { gap = 0, patch, version = VERSION, m
   const at = [];
   const entries = buffers.map(({ array, shape }, i) => {
     offset += gap;
-    offset = Math.ceil(offset / 4) * 4;
+    const align = Math.max(4, array.BYTES_PER_ELEMENT);
+    offset = Math.ceil(offset / align) * align;
     const entry = { offset, length: array.byteLength, dtype: DTYPE_OF.get(array.constructor), shape: shape ?? [array.length] };
     at.push(offset);
     offset += array.byteLength;

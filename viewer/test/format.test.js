@@ -124,7 +124,7 @@ test('refusals: buffers', () => {
   refuses(/buffers\[3\]: bytes .* lie beyond the body/, spoilBuffer(3, (e) => { e.offset += 8; }));
   refuses(/beyond the body/, (m, b) => encode(m, b).subarray(0, encode(m, b).length - 4));
   refuses(/shape \[4,2\] of float32 needs 32 bytes, length is 48/, spoilBuffer(0, (e) => { e.shape = [4, 2]; }));
-  refuses(/unknown dtype "float64"/, spoilBuffer(0, (e) => { e.dtype = 'float64'; }));
+  refuses(/unknown dtype "float16"/, spoilBuffer(0, (e) => { e.dtype = 'float16'; }));
   refuses(/unknown dtype "toString"/, spoilBuffer(0, (e) => { e.dtype = 'toString'; }));
   refuses(/offset -4 is not a non-negative integer/, spoilBuffer(0, (e) => { e.offset = -4; }));
   refuses(/length "48" is not a non-negative integer/, spoilBuffer(0, (e) => { e.length = '48'; }));
@@ -140,4 +140,53 @@ test('refusals: references from the parts', () => {
   refuses(/unknown part kind "blob"/, spoilPart((p) => { p.kind = 'blob'; }));
   refuses(/index 7 is out of range \(4 vertices\)/, (m, b) => { b[1] = { array: new Uint32Array([0, 1, 7, 1, 3, 2]), shape: [2, 3] }; return encode(m, b); });
   refuses(/lut: buffer 3 is float32, expected uint8/, (m, b) => { m.fields[0].lut = 3; return encode(m, b); });
+});
+
+// ---- float64 and the editable item ("edit", docs/edit-protocol.md) --------
+
+function editSample({ shape = [2, 2, 2] } = {}) {
+  const { manifest, buffers } = sample();
+  const total = shape[0] * shape[1] * shape[2];
+  const points = Float64Array.from({ length: total * 3 }, (_, k) => k / 3 + 1e-12 * k);
+  const weights = new Float64Array(total).fill(1);
+  buffers.push({ array: points, shape: [total, 3] }, { array: weights, shape: [total] });
+  manifest.edit = { item: 0, shape, points: 4, weights: 5, rational: false, degree: [1, 1, 1], domain: [[0, 1], [0, 1], [0, 1]] };
+  return { manifest, buffers };
+}
+
+test('float64 buffers: 8-byte offsets, exact values, aligned or copied', () => {
+  const { manifest, buffers } = editSample();
+  for (const gap of [0, 1, 4]) {
+    const blob = encode(manifest, buffers, { gap });
+    const { manifest: m, arrays } = decodeSync(blob);
+    assert.equal(m.buffers[4].offset % 8, 0);
+    assert.equal(arrays[4].constructor, Float64Array);
+    assert.deepEqual(Array.from(arrays[4]), Array.from(buffers[4].array), 'bit for bit');
+    assert.deepEqual(m.edit.shape, [2, 2, 2]);
+    // the same blob behind a 4-byte prefix (a WebSocket frame's seq): float64 at a 4 mod 8 address is copied
+    const framed = new Uint8Array(blob.length + 4);
+    framed.set(blob, 4);
+    const again = decodeSync(framed.subarray(4));
+    assert.deepEqual(Array.from(again.arrays[4]), Array.from(buffers[4].array));
+    assert.deepEqual(Array.from(again.arrays[0]), Array.from(buffers[0].array));
+  }
+});
+
+test('refusals: float64 alignment and the "edit" entry', () => {
+  const base = () => editSample();
+  const fails = (pattern, spoil) => {
+    const { manifest, buffers } = base();
+    assert.throws(() => decodeSync(spoil(manifest, buffers)), pattern);
+  };
+  fails(/buffers\[4\]: offset \d+ is not a multiple of 8/, (m, b) => encode(m, b, { patch: (e, k) => { if (k === 4) e.offset += 4; } }));
+  fails(/edit: item 3 does not exist/, (m, b) => { m.edit.item = 3; return encode(m, b); });
+  fails(/edit: shape \[2,2\] is not three/, (m, b) => { m.edit.shape = [2, 2]; return encode(m, b); });
+  fails(/edit.points: buffer 4 has shape \[8,3\], expected \[27,3\]/, (m, b) => { m.edit.shape = [3, 3, 3]; return encode(m, b); });
+  fails(/edit.points: buffer 0 is float32, expected float64/, (m, b) => { m.edit.points = 0; return encode(m, b); });
+  fails(/edit.weights: buffer 9 does not exist/, (m, b) => { m.edit.weights = 9; return encode(m, b); });
+  fails(/edit.weights\[2\] = 0 is not a finite positive/, (m, b) => { b[5].array[2] = 0; return encode(m, b); });
+  fails(/edit.points: coordinate 5 is not finite/, (m, b) => { b[4].array[5] = NaN; return encode(m, b); });
+  fails(/edit: degree/, (m, b) => { m.edit.degree = [1, 1]; return encode(m, b); });
+  fails(/edit: domain/, (m, b) => { m.edit.domain = [[0, 1], [1, 0], [0, 1]]; return encode(m, b); });
+  fails(/edit is not an object/, (m, b) => { m.edit = [1]; return encode(m, b); });
 });
