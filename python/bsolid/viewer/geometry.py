@@ -43,7 +43,7 @@ CUT_POINTS = 33
 #: the page's in CSS pixels at 96).
 PX_PER_PT = 96 / 72
 
-_DTYPES = {"float32": np.float32, "uint32": np.uint32, "uint8": np.uint8}
+_DTYPES = {"float32": np.float32, "uint32": np.uint32, "uint8": np.uint8, "float64": np.float64}
 
 
 def _rgb(color, default):
@@ -63,6 +63,9 @@ class _Body:
 
     def add(self, array, dtype):
         a = np.ascontiguousarray(array, dtype=dtype)
+        if a.dtype.itemsize == 8 and self.size % 8:  # a float64 buffer starts at a multiple of 8
+            self.chunks.append(b"\0" * 4)
+            self.size += 4
         raw = a.tobytes()
         self.buffers.append({"offset": self.size, "length": len(raw), "dtype": np.dtype(dtype).name, "shape": list(a.shape)})
         pad = (-len(raw)) % 4
@@ -319,9 +322,33 @@ def _item(body, fields, item, st, opt, index):
         seg = [_segments(L) for L in item.lines]
         seg = np.concatenate([_shell._lift(s) for s in seg]) if seg else np.zeros((0, 3))
         parts.append(body.lines(seg, _rgb(st.color, item.color), _lw(st, item.linewidth)))
+    elif isinstance(item, Folded):
+        out["type"] = "folded"
+        if len(item.corners):
+            body.count(12 * len(item.corners), "the folded cells")
+            from ..mesh import HEX_FACES
+
+            quads = (np.arange(len(item.corners))[:, None, None] * 8 + HEX_FACES[None]).reshape(-1, 4)
+            tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+            parts.append(body.mesh(item.corners.reshape(-1, 3), tris, _rgb(st.color, "red"), op))
     else:
         raise TypeError(f"cannot draw a {type(item).__name__}; add splines, meshes, Lattice, Points or Lines")
     return out
+
+
+class Folded:
+    """The knot-span cells of a solid where it folds (``det J`` changes sign
+    inside), each drawn as the hexahedron of its 8 corners: the editor shows
+    them in red. ``cells`` are :class:`bsolid.analysis.Cell`."""
+
+    def __init__(self, solid, cells):
+        from ..mesh import HEX_FACES  # noqa: F401 - the corner order below is VTK's, as HEX_FACES expects
+
+        b = np.array([c.bounds for c in cells], dtype=float).reshape(-1, 3, 2)
+        # VTK's corner order: (0,0,0) (1,0,0) (1,1,0) (0,1,0), then the same at w's upper end
+        order = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]])
+        params = np.take_along_axis(b[:, None, :, :], order[None, :, :, None], axis=3)[..., 0]
+        self.corners = solid.evaluate(params.reshape(-1, 3)).reshape(-1, 8, 3) if len(b) else np.zeros((0, 8, 3))
 
 
 def _mesh_field(field, m):
@@ -341,13 +368,20 @@ def _mesh_field(field, m):
 
 
 def _lattice(body, lat):
-    parts = []
+    """A lattice as one lines part per direction (its colour) and the points:
+    every row of the net along each index direction, all at once."""
+    p = np.asarray(lat.points, dtype=float)
+    nd = p.ndim - 1
     by_color = {}
-    for color, L in lat.polylines():
-        by_color.setdefault(str(color), (color, []))[1].append(_segments(L))
-    for color, segs in by_color.values():
-        parts.append(body.lines(np.concatenate(segs), _rgb(color, None), lat.linewidth * PX_PER_PT))
-    parts.append(body.points(lat.points.reshape(-1, lat.points.shape[-1]), _rgb(lat.point_color, None), _ps(lat.pointsize)))
+    for axis in range(nd):
+        q = np.moveaxis(p, axis, -2)
+        if q.shape[-2] < 2:
+            continue
+        seg = np.stack([q[..., :-1, :], q[..., 1:, :]], axis=-2).reshape(-1, p.shape[-1])
+        color = lat.colors[axis] if nd == 3 else lat.colors[axis + 3 - nd]
+        by_color.setdefault(str(color), (color, []))[1].append(seg)
+    parts = [body.lines(np.concatenate(segs), _rgb(color, None), lat.linewidth * PX_PER_PT) for color, segs in by_color.values()]
+    parts.append(body.points(p.reshape(-1, p.shape[-1]), _rgb(lat.point_color, None), _ps(lat.pointsize)))
     return parts
 
 
@@ -359,8 +393,11 @@ def scene_of(obj):
     return obj if isinstance(obj, Scene) else Scene().add(obj)
 
 
-def encode(scene, *, compress=True) -> bytes:
-    """The BSV1 blob of a scene (or of one item), gzip-compressed by default."""
+def encode(scene, *, compress=True, edit=None) -> bytes:
+    """The BSV1 blob of a scene (or of one item), gzip-compressed by default.
+
+    ``edit`` (the editor's): the index of the scene's item that is edited, a
+    solid; the manifest then describes its exact net (docs/edit-protocol.md)."""
     scene = scene_of(scene)
     body = _Body()
     fields = _Fields(body)
@@ -369,16 +406,24 @@ def encode(scene, *, compress=True) -> bytes:
         items.append(_item(body, fields, item, st, opt, k))
     if not items:
         raise ValueError("the scene is empty: add at least one item")
+    extra = {}
+    if edit is not None:
+        s = scene.items[edit][0]
+        n = s.control_points.shape[:-1]
+        w = s.weights if s.weights is not None else np.ones(n)
+        extra["edit"] = {"item": int(edit), "shape": list(n), "points": body.add(s.control_points.reshape(-1, s.dim), np.float64),
+                         "weights": body.add(np.asarray(w).reshape(-1), np.float64), "rational": bool(s.rational),
+                         "degree": list(s.degree), "domain": [list(map(float, d)) for d in s.domain]}
     lo, hi = body.lo, body.hi
     if not np.all(np.isfinite(lo)):
         lo = hi = np.zeros(3)
     manifest = {
         "scene": {"view_point": list(scene.view_point), "boxed": scene.boxed, "axes": scene.axes, "image_size": list(scene.image_size),
                   "lighting": scene.lighting, "title": scene.title, "bounds": [lo.tolist(), hi.tolist()]},
-        "buffers": body.buffers, "fields": fields.fields, "items": items,
+        "buffers": body.buffers, "fields": fields.fields, "items": items, **extra,
     }
     js = json.dumps(manifest, separators=(",", ":"), allow_nan=False).encode()
-    js += b" " * ((-len(js)) % 4)
+    js += b" " * ((4 - len(js)) % 8)  # 12 + J a multiple of 8: the body's float64 buffers are aligned in the blob
     blob = MAGIC + struct.pack("<II", VERSION, len(js)) + js + b"".join(body.chunks)
     # mtime=0: the same scene gives the same bytes
     return gzip.compress(blob, compresslevel=6, mtime=0) if compress else blob
