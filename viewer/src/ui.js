@@ -17,13 +17,13 @@ const CSS = `
 .bsv-row { display: flex; align-items: center; gap: 4px; margin-left: 18px; color: #555; }
 .bsv-row span { width: 3.6em; }
 .bsv-root input[type=range] { width: 90px; height: 14px; margin: 0; }
-.bsv-views { top: 6px; right: 6px; display: flex; gap: 2px; padding: 2px; }
+.bsv-views { top: 6px; right: calc(6px + var(--bsv-inset-right, 0px)); display: flex; gap: 2px; padding: 2px; }
 .bsv-views button { font: inherit; padding: 1px 5px; border: 1px solid rgba(0, 0, 0, 0.15); border-radius: 3px; background: #fff; cursor: pointer; }
 .bsv-views button:hover { background: #eef; }
-.bsv-colorbar { right: 6px; bottom: 6px; padding: 3px; display: flex; flex-direction: column; gap: 2px; }
+.bsv-colorbar { right: calc(6px + var(--bsv-inset-right, 0px)); bottom: 6px; padding: 3px; display: flex; flex-direction: column; gap: 2px; }
 .bsv-colorbar canvas { display: block; }
 .bsv-pick { left: 6px; bottom: 6px; padding: 3px 6px; white-space: pre; font-family: ui-monospace, Menlo, Consolas, monospace; font-size: 11px; }
-.bsv-error { left: 10px; right: 10px; top: 40%; padding: 8px; color: #a00; background: #fff4f4; border-color: #e99; white-space: pre-wrap; }
+.bsv-error { left: 10px; right: calc(10px + var(--bsv-inset-right, 0px)); top: 40%; padding: 8px; color: #a00; background: #fff4f4; border-color: #e99; white-space: pre-wrap; }
 .bsv-root [hidden] { display: none !important; }
 `;
 

@@ -37,6 +37,7 @@ export class View {
     if (el.ownerDocument.defaultView.getComputedStyle(el).position === 'static') el.style.position = 'relative';
     el.style.overflow = 'hidden';
     this.autoHeight = el.clientHeight === 0;
+    this.insetRight = 0; // CSS pixels at the right kept for a side panel (the editor's)
 
     this.renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, alpha: false });
     this.renderer.setPixelRatio(Math.min(el.ownerDocument.defaultView.devicePixelRatio || 1, 2));
@@ -83,17 +84,29 @@ export class View {
     this.marker.visible = false;
     this.scene.add(this.marker);
     this.down = null;
+    this.clickHandler = null; // (pointerup event) => true when it used the click (edit mode)
     this.onPointerDown = (e) => { this.down = e.button === 0 ? { x: e.clientX, y: e.clientY } : null; };
     this.onPointerUp = (e) => {
       const d = this.down;
       this.down = null;
-      if (d && e.button === 0 && Math.hypot(e.clientX - d.x, e.clientY - d.y) <= CLICK_SLOP) this.pick(e.clientX, e.clientY);
+      if (!d || e.button !== 0 || Math.hypot(e.clientX - d.x, e.clientY - d.y) > CLICK_SLOP) return;
+      // An editor's click (a control point, or the end of a gizmo drag) is not a pick of the surface.
+      if (this.clickHandler && this.clickHandler(e)) return;
+      this.pick(e.clientX, e.clientY);
     };
     canvas.addEventListener('pointerdown', this.onPointerDown);
     canvas.addEventListener('pointerup', this.onPointerUp);
 
     this.resizeObserver = new ResizeObserver(() => this.resize());
     this.resizeObserver.observe(el);
+    this.resize();
+  }
+
+  /** Keeps px CSS pixels at the element's right for a side panel: the canvas takes the rest. */
+  setInsetRight(px) {
+    this.insetRight = Math.max(0, px);
+    this.renderer.domElement.style.width = px > 0 ? `calc(100% - ${px}px)` : '100%';
+    this.overlay.root.style.setProperty('--bsv-inset-right', `${this.insetRight}px`);
     this.resize();
   }
 
@@ -121,7 +134,7 @@ export class View {
 
   resize() {
     if (this.disposed) return;
-    let w = this.el.clientWidth;
+    let w = this.el.clientWidth - this.insetRight;
     let h = this.el.clientHeight;
     if (this.autoHeight) {
       // An element without a height of its own (a notebook cell): the scene's image height.
