@@ -8,9 +8,13 @@ gets the permissions the umask gives any new file.
 
 The temporary files are named ``.<name>.<host>-<pid>-<random>.bsolid-tmp``
 (``<name>`` the target's name, cut to 100 characters; ``<host>`` six hex
-digits of a hash of the host name). A save that is killed leaves one behind;
-the next save of the same file removes those whose writer is gone (same host,
-dead process) or that are older than :data:`STALE_TEMP_SECONDS`.
+digits of a hash of the host name). Where the system has unnamed temporary
+files (Linux's ``O_TMPFILE``), :func:`atomic_write` writes the data into one
+and gives it that name only for the rename, so a save killed while writing
+leaves nothing behind. Otherwise (and for :func:`atomic_target`, whose
+writers need a path) a killed save leaves its temporary file; the next save
+of the same file removes those whose writer is gone (same host, dead
+process) or that are older than :data:`STALE_TEMP_SECONDS`.
 """
 
 from __future__ import annotations
@@ -180,8 +184,84 @@ def _sync_folder(folder):
             os.close(fd)
 
 
+def _target(path):
+    """The file to write for ``path`` (a symlink's target), its old stat or None."""
+    target = os.path.realpath(os.fspath(path))
+    try:
+        old = os.stat(target)
+    except FileNotFoundError:
+        old = None
+    if old is not None and not stat.S_ISREG(old.st_mode):
+        raise ValueError(f"{os.fspath(path)} is {file_kind(old.st_mode)}, not a regular file: bsolid writes only regular files")
+    return target, old
+
+
+def _keep_mode(fd, old):
+    if old is None:
+        return
+    os.fchmod(fd, stat.S_IMODE(old.st_mode) & 0o777)
+    if hasattr(os, "fchown") and (old.st_uid, old.st_gid) != (os.getuid(), os.getgid()):
+        with contextlib.suppress(OSError):
+            os.fchown(fd, old.st_uid, old.st_gid)
+
+
+def _write_unnamed(path, data) -> bool:
+    """Linux: the data in an unnamed file (O_TMPFILE) of the target's folder,
+    synced, linked under a temporary name and renamed onto the target. False
+    where the file system has no unnamed files (nothing written then)."""
+    flag = getattr(os, "O_TMPFILE", 0)
+    if not flag or not os.path.isdir("/proc/self/fd"):
+        return False
+    target, old = _target(path)
+    folder, name = os.path.split(target)
+    try:
+        fd = os.open(folder, flag | os.O_WRONLY | _O_CLOEXEC, 0o666)
+    except OSError as exc:
+        import errno
+
+        if exc.errno in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL, errno.ENOSYS):
+            return False
+        raise
+    try:
+        _keep_mode(fd, old)
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+        os.fsync(fd)
+        _remove_stale(folder, name)
+        # linkat(AT_SYMLINK_FOLLOW) of /proc/self/fd/N: Python calls linkat
+        # (not link, which would not follow the magic link) when a dir_fd is given
+        proc = os.open("/proc/self/fd", os.O_RDONLY | _O_CLOEXEC)
+        try:
+            for _ in range(64):
+                tmp = os.path.join(folder, temp_name(name))
+                try:
+                    os.link(str(fd), tmp, src_dir_fd=proc, follow_symlinks=True)
+                    break
+                except FileExistsError:
+                    continue
+            else:
+                raise FileExistsError(f"cannot make a temporary file beside {target}")
+        finally:
+            os.close(proc)
+        try:
+            os.replace(tmp, target)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+    finally:
+        os.close(fd)
+    _sync_folder(folder)
+    return True
+
+
 def atomic_write(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (see :func:`atomic_target`)."""
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_target`); on
+    Linux through an unnamed file, so that a write killed before its rename
+    leaves no temporary file."""
+    if _write_unnamed(path, data):
+        return
     with atomic_target(path) as tmp:
         with open(tmp, "wb") as fh:
             fh.write(data)

@@ -306,6 +306,29 @@ def _cmd_view(args):
     return 0
 
 
+def _cmd_edit(args):
+    from .viewer import edit, server
+
+    host = server.check_host(args.host, args.allow_remote)
+    try:
+        session = edit.EditSession(args.file, item=args.item)
+    except ValueError as exc:
+        raise UsageError(_first_line(exc)) from None
+    srv = server.EditServer(session, host=host, port=args.port, title=f"bsolid edit {os.path.basename(args.file)}")
+
+    def ready(url):
+        print(f"bsolid edit: {session.name or 'the solid'} of {args.file} at {url}", flush=True)
+        print("press Ctrl-C to stop (unsaved changes are lost)", flush=True)
+        if not args.no_browser:
+            import webbrowser
+
+            webbrowser.open(url)
+
+    srv.run(ready)
+    print("bsolid edit: stopped" + (" with unsaved changes" if session.dirty else ""), flush=True)
+    return 0
+
+
 def _cmd_export(args):
     from . import _extras, io
     from .mesh import HexMesh
@@ -484,6 +507,17 @@ def _parser():
     v.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1; another needs --allow-remote)")
     v.add_argument("--allow-remote", action="store_true", help="allow a --host that is not the loopback address")
     v.set_defaults(func=_cmd_view, size=[720, 560])
+    ed = sub.add_parser("edit", help="edit a solid of FILE in the browser: move control points, change weights, refine; Save writes FILE",
+                        description="Serve the editor of a solid of FILE (bsolid JSON) on this machine (127.0.0.1, a random port and "
+                                    "token) and open it in the default browser. Save writes FILE back atomically, and refuses "
+                                    "when FILE changed on disk meanwhile; Save as writes a new file beside it. Ctrl-C stops it.")
+    ed.add_argument("file", metavar="FILE", help="a bsolid JSON file")
+    ed.add_argument("--item", metavar="NAME|INDEX", help="the solid to edit, by name or index (needed when FILE holds several)")
+    ed.add_argument("--port", type=int, default=0, help="the port to listen on (default: a free one)")
+    ed.add_argument("--no-browser", action="store_true", help="print the URL only; do not open a browser")
+    ed.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1; another needs --allow-remote)")
+    ed.add_argument("--allow-remote", action="store_true", help="allow a --host that is not the loopback address")
+    ed.set_defaults(func=_cmd_edit)
     e = sub.add_parser("export", help="write the mesh of a spline: .vtu/.vtk hexahedra, .stl/.obj/.ply/.off/.glb boundary",
                        description="Write the mesh of one spline of FILE. A file of several splines needs --item; a mesh with "
                                    "nothing to write (no cells, or an empty boundary) writes no file and exits with code 1.")

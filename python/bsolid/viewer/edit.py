@@ -32,10 +32,13 @@ import numpy as np
 
 from ..splines import BSplineSolid
 
-__all__ = ["EditSession", "EditError", "OPS", "MAX_MESSAGE_BYTES"]
+__all__ = ["EditSession", "EditError", "OPS", "MAX_MESSAGE_BYTES", "MAX_UNDO"]
 
 #: The largest message the editor takes (a WebSocket message above it closes the socket).
 MAX_MESSAGE_BYTES = 16 << 20
+#: The most undo steps kept (the oldest are dropped): the memory of a long
+#: session stays bounded.
+MAX_UNDO = 500
 #: The operations of docs/edit-protocol.md.
 OPS = ("hello", "move", "set", "weight", "insert_knot", "elevate_degree", "undo", "redo", "save", "save_as")
 _DIRS = ("u", "v", "w")
@@ -128,6 +131,7 @@ class EditSession:
         else:
             base = self.spline
         self.undo_steps.append(base)
+        del self.undo_steps[:-MAX_UNDO]
         self.redo_steps.clear()
         self.spline = new
         self.dirty = True

@@ -23,7 +23,7 @@ import secrets
 
 from .._extras import require
 
-__all__ = ["ViewServer", "LOOPBACK", "check_host"]
+__all__ = ["ViewServer", "EditServer", "LOOPBACK", "check_host"]
 
 LOOPBACK = "127.0.0.1"
 
@@ -142,7 +142,7 @@ class ViewServer:
             return web.Response(body=self.js, content_type="text/javascript", charset="utf-8")
 
         async def model(request):
-            return web.Response(body=self.blob, content_type="application/octet-stream")
+            return web.Response(body=self.current_blob(), content_type="application/octet-stream")
 
         app = web.Application(middlewares=[guard], client_max_size=1 << 20)
         t = "/{token}/"
@@ -150,6 +150,10 @@ class ViewServer:
         app.router.add_get(t + "bsolid-viewer.js", script)
         app.router.add_get(t + "model.bsv", model)
         return app
+
+    def current_blob(self):
+        """The blob the page loads (the scene given)."""
+        return self.blob
 
     async def start(self) -> str:
         """Bind and start serving; returns :attr:`url`. A port in use is an
@@ -190,3 +194,136 @@ class ViewServer:
             asyncio.run(main())
         except KeyboardInterrupt:
             pass
+
+
+_EDIT_PAGE = """<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<link rel="icon" href="data:,">
+<title>{title}</title>
+<style>html, body {{ margin: 0; height: 100%; background: #fff; }} #bsolid {{ position: fixed; inset: 0; }}</style>
+</head>
+<body>
+<div id="bsolid"></div>
+<script type="module">
+import "./bsolid-viewer.js";
+const v = globalThis.bsolidViewer;
+const url = new URL("ws", location.href);
+url.protocol = url.protocol === "https:" ? "wss:" : "ws:";
+v.edit(document.getElementById("bsolid"), v.websocketHost(url.href));
+</script>
+</body>
+</html>
+"""
+
+
+class EditServer(ViewServer):
+    """The server of ``bsolid edit``: the view's three resources plus the
+    edit channel, a WebSocket at ``/<token>/ws`` (docs/edit-protocol.md).
+
+    On top of the view's token and Host checks, the WebSocket upgrade (the
+    only state-changing request) needs an ``Origin`` equal to this server's
+    own, messages are limited to :data:`~bsolid.viewer.edit.MAX_MESSAGE_BYTES`,
+    and every edit goes through :class:`~bsolid.viewer.edit.EditSession`,
+    which refuses anything invalid without changing the model.
+    """
+
+    def __init__(self, session, *, host=None, port=0, allow_remote=False, title="bsolid edit"):
+        super().__init__(session.blob(), host=host, port=port, allow_remote=allow_remote, title=title)
+        import html
+
+        self.session = session
+        self.page = _EDIT_PAGE.format(title=html.escape(title)).encode("utf-8")
+        self.applied = 0  # edits applied (for tests and the load test)
+
+    def origins(self):
+        """The Origin headers the edit channel accepts: this server's own."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        out = {f"http://{host}:{self.port}"}
+        if self.host == LOOPBACK:
+            out.add(f"http://localhost:{self.port}")
+        return out
+
+    def _app(self):
+        web = require("aiohttp.web", "view", "bsolid edit")
+        from .edit import MAX_MESSAGE_BYTES
+
+        app = super()._app()
+
+        async def ws(request):
+            if request.headers.get("Origin") not in self.origins():
+                return web.Response(status=403, text="403: the edit channel takes requests from this server's own page only\n")
+            sock = web.WebSocketResponse(max_msg_size=MAX_MESSAGE_BYTES, heartbeat=None)
+            await sock.prepare(request)
+            await self._serve_socket(sock)
+            return sock
+
+        app.router.add_get("/{token}/ws", ws)
+        return app
+
+    def current_blob(self):
+        """The model as it is now."""
+        return self.session.blob()
+
+    async def _serve_socket(self, sock):
+        import json
+        import struct
+
+        from aiohttp import WSMsgType
+
+        from .edit import EditError
+
+        queue = asyncio.Queue()
+
+        async def reader():
+            async for msg in sock:
+                await queue.put(msg)
+            await queue.put(None)
+
+        task = asyncio.ensure_future(reader())
+        loop = asyncio.get_running_loop()
+        try:
+            while True:
+                msg = await queue.get()
+                if msg is None or msg.type in (WSMsgType.CLOSE, WSMsgType.CLOSING, WSMsgType.CLOSED, WSMsgType.ERROR):
+                    break  # closed, or a message above the size limit (aiohttp closes with 1009)
+                if msg.type != WSMsgType.TEXT:
+                    await sock.send_str(json.dumps({"type": "error", "seq": None, "message": "messages must be JSON text"}))
+                    continue
+                try:
+                    data = json.loads(msg.data)
+                except ValueError as exc:
+                    await sock.send_str(json.dumps({"type": "error", "seq": None, "message": f"not JSON: {exc}"}))
+                    continue
+                # a drag's preview overtaken by a later message of the same drag is skipped
+                if isinstance(data, dict) and data.get("op") == "move" and data.get("final") is False and not queue.empty():
+                    nxt = queue._queue[0]
+                    if nxt is not None and nxt.type == WSMsgType.TEXT and '"move"' in nxt.data:
+                        continue
+                seq = data.get("seq") if isinstance(data, dict) else None
+                try:
+                    state, blob = await loop.run_in_executor(None, self._apply, data)
+                except EditError as exc:
+                    await sock.send_str(json.dumps({"type": "error", "seq": seq, "message": str(exc)}))
+                    continue
+                except OSError as exc:
+                    await sock.send_str(json.dumps({"type": "error", "seq": seq, "message": f"the save failed: {exc.strerror or exc}"}))
+                    continue
+                if blob is not None:
+                    await sock.send_bytes(struct.pack("<I", state["seq"] & 0xFFFFFFFF) + blob)
+                await sock.send_str(json.dumps(state))
+                if data.get("op") in ("save", "save_as"):
+                    await sock.send_str(json.dumps({"type": "saved", "seq": state["seq"], "file": state["file"]}))
+        finally:
+            task.cancel()
+
+    def _apply(self, data):
+        """One message on a worker thread: the new state and, when the model
+        or its picture changed, the geometry."""
+        state = self.session.apply(data)
+        self.applied += 1
+        op = data.get("op")
+        blob = None if op in ("save", "save_as") else self.session.blob()
+        return state, blob
