@@ -289,3 +289,24 @@ def test_2000_edits_in_a_row_all_applied_in_order_with_flat_memory(tmp_path):
     assert x == want  # every move applied, in order, each from the exact previous point
     print(f"server RSS after 500, 1000, 2000 edits: {', '.join(f'{v / 1e6:.1f} MB' for v in mem.values())}")
     assert mem[2000] - mem[1000] < 16e6, mem  # flat once the undo history is full
+
+
+def test_the_editing_widget_applies_edits_and_calls_back():
+    pytest.importorskip("anywidget")
+    s0 = paper.nurbs_example()
+    w = bsolid.widget(s0, edit=True)
+    sent = []
+    w.send = lambda content, buffers=None: sent.append((content, buffers))
+    seen = []
+    w.observe(lambda change: seen.append(change["new"].volume()), names="spline")
+    w._on_edit(w, {"seq": 1, "op": "weight", "indices": [[2, 2, 2]], "value": 2.0}, [])
+    assert w.spline is not s0 and w.spline.weights[2, 2, 2] == 2.0 and len(seen) == 1
+    geo, state = sent[0], sent[1]
+    assert geo[0] == {"type": "geometry", "seq": 1} and decode(geo[1][0])[0]["edit"]["shape"] == [5, 5, 5]
+    assert state[0]["dirty"] is True
+    w._on_edit(w, {"seq": 2, "op": "weight", "indices": [[2, 2, 2]], "value": float("nan")}, [])
+    assert sent[-1][0]["type"] == "error" and w.spline.weights[2, 2, 2] == 2.0 and len(seen) == 1
+    w.spline = shapes.torus()  # assigning replaces the model and redraws
+    assert decode(w._data)[0]["edit"]["shape"] == list(shapes.torus().control_points.shape[:-1])
+    with pytest.raises(TypeError, match="edits a BSplineSolid"):
+        bsolid.widget(paper.curve_3d(), edit=True)

@@ -92,10 +92,15 @@ def save_html(path, scene, *, title=None):
     return path
 
 
-def widget(obj, **scene_options):
+def widget(obj, *, edit=False, **scene_options):
     """A notebook widget (anywidget, extra ``bsolid[jupyter]``) showing a
     scene, a spline or a mesh; ``scene_options`` make a new scene
-    (``view_point=``, ``boxed=``...) around a single item."""
+    (``view_point=``, ``boxed=``...) around a single item.
+
+    ``edit=True`` makes it the editor of a solid: drag its control points,
+    change weights, refine; ``widget.spline`` is the edited solid, and
+    ``widget.observe(callback, names="spline")`` runs ``callback`` after
+    every edit (docs/editing.md)."""
     from .notebook import Viewer
 
-    return Viewer(obj, **scene_options)
+    return Viewer(obj, edit=edit, **scene_options)

@@ -28,19 +28,66 @@ def _widget_class():
     traitlets = require("traitlets", "jupyter", "bsolid.widget")
     from . import bundle
 
+    from ..splines import BSplineSolid
+
     class Viewer(anywidget.AnyWidget):
         """An interactive view in a notebook cell: ``bsolid.widget(obj)``.
 
         ``scene`` is what it shows; assigning a new scene redraws it (the
-        camera stays)."""
+        camera stays).
+
+        With ``edit=True`` (a solid) the cell is the editor of
+        docs/edit-protocol.md: ``spline`` is the edited solid, updated after
+        every edit (an ordinary :class:`~bsolid.BSplineSolid`); assigning it
+        replaces the model, and ``observe(callback, names="spline")`` runs
+        ``callback`` after each edit."""
 
         _esm = bundle()
         _data = traitlets.Bytes(b"").tag(sync=True)
+        _edit = traitlets.Bool(False).tag(sync=True)
+        spline = traitlets.Instance(BSplineSolid, allow_none=True)
 
-        def __init__(self, obj, **scene_options):
+        def __init__(self, obj, edit=False, **scene_options):
+            if edit:
+                from .edit import EditSession
+
+                if not isinstance(obj, BSplineSolid):
+                    raise TypeError(f"edit=True edits a BSplineSolid, got {type(obj).__name__}")
+                if scene_options:
+                    raise TypeError(f"the editor takes no scene options, got {sorted(scene_options)}")
+                self._session = EditSession(obj)
+                super().__init__(_data=self._session.blob(), _edit=True, spline=obj)
+                self._scene = None
+                self.on_msg(self._on_edit)
+                return
             scene = _scene(obj, scene_options)
             super().__init__(_data=encode(scene))
             self._scene = scene
+            self._session = None
+
+        @traitlets.observe("spline")
+        def _spline_changed(self, change):
+            ses = getattr(self, "_session", None)
+            if ses is None or change["new"] is ses.spline:
+                return
+            from .edit import EditSession
+
+            self._session = EditSession(change["new"])
+            self._data = self._session.blob()
+
+        def _on_edit(self, _widget, msg, _buffers):
+            from .edit import EditError
+
+            seq = msg.get("seq") if isinstance(msg, dict) else None
+            try:
+                state = self._session.apply(msg)
+            except EditError as exc:
+                self.send({"type": "error", "seq": seq, "message": str(exc)})
+                return
+            self.send({"type": "geometry", "seq": state["seq"]}, buffers=[self._session.blob()])
+            self.send(state)
+            if self.spline is not self._session.spline:
+                self.spline = self._session.spline
 
         @property
         def scene(self):
@@ -48,6 +95,8 @@ def _widget_class():
 
         @scene.setter
         def scene(self, value):
+            if self._session is not None:
+                raise AttributeError("an editing widget shows its spline: assign widget.spline")
             scene = _scene(value, {})
             self._data = encode(scene)
             self._scene = scene
@@ -58,12 +107,13 @@ def _widget_class():
 _CLASS = None
 
 
-def Viewer(obj, **scene_options):  # noqa: N802 - the widget's class, made on first use
-    """The widget of ``obj`` (a Scene, a spline or a mesh)."""
+def Viewer(obj, edit=False, **scene_options):  # noqa: N802 - the widget's class, made on first use
+    """The widget of ``obj`` (a Scene, a spline or a mesh); ``edit=True``
+    edits a solid."""
     global _CLASS
     if _CLASS is None:
         _CLASS = _widget_class()
-    return _CLASS(obj, **scene_options)
+    return _CLASS(obj, edit=edit, **scene_options)
 
 
 def png(obj) -> bytes:
