@@ -243,6 +243,8 @@ export function fakeHost({ delay = 0, shape } = {}) {
     }
   };
   return Object.assign(host, {
+    /** Sends the current net's geometry as the reply to `seq` (to try the stale-reply rule by hand). */
+    emitGeometry: (seq) => emit('geometry', netBlob(host.net), seq),
     send(msg) {
       const copy = JSON.parse(JSON.stringify(msg));
       host.sent.push(copy);

@@ -3,7 +3,7 @@
 // el.dataset.bsolidReady (or bsolidError), runs optional steps and saves a
 // screenshot.
 //   node --experimental-websocket dev/shoot.mjs URL OUT.png [step ...]
-// steps: eval:JS   click:X,Y   drag:X0,Y0,X1,Y1   wait:MS
+// steps: eval:JS   click:X,Y[,shift]   drag:X0,Y0,X1,Y1   key:K[,ctrl[+shift]]   wait:MS
 import { spawn } from 'node:child_process';
 import { writeFileSync, mkdtempSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -62,16 +62,26 @@ try {
     if (state) break;
   }
   console.log(`state: ${state}`);
-  const mouse = (type, x, y) => send('Input.dispatchMouseEvent', { type, x, y, button: 'left', buttons: type === 'mouseReleased' ? 0 : 1, clickCount: 1 });
+  const mouse = (type, x, y, modifiers = 0) => send('Input.dispatchMouseEvent', { type, x, y, modifiers, button: 'left', buttons: type === 'mouseReleased' ? 0 : 1, clickCount: 1 });
   for (const step of steps) {
     const [kind, arg] = [step.slice(0, step.indexOf(':')), step.slice(step.indexOf(':') + 1)];
     if (kind === 'eval') console.log(`eval ${arg} -> ${JSON.stringify(await evaluate(arg))}`);
     else if (kind === 'wait') await sleep(Number(arg));
     else if (kind === 'click') {
-      const [x, y] = arg.split(',').map(Number);
-      await send('Input.dispatchMouseEvent', { type: 'mouseMoved', x, y });
-      await mouse('mousePressed', x, y);
-      await mouse('mouseReleased', x, y);
+      // click:X,Y or click:X,Y,shift (a shift-click)
+      const [x, y, mod] = arg.split(',');
+      const modifiers = mod === 'shift' ? 8 : 0;
+      await send('Input.dispatchMouseEvent', { type: 'mouseMoved', x: Number(x), y: Number(y), modifiers });
+      await mouse('mousePressed', Number(x), Number(y), modifiers);
+      await mouse('mouseReleased', Number(x), Number(y), modifiers);
+    } else if (kind === 'key') {
+      // key:z,ctrl or key:z,ctrl+shift (to the focused element)
+      const [key, mods = ''] = arg.split(',');
+      const modifiers = (mods.includes('ctrl') ? 2 : 0) | (mods.includes('shift') ? 8 : 0);
+      const code = `Key${key.toUpperCase()}`;
+      const vk = key.toUpperCase().charCodeAt(0);
+      await send('Input.dispatchKeyEvent', { type: 'rawKeyDown', key, code, windowsVirtualKeyCode: vk, modifiers });
+      await send('Input.dispatchKeyEvent', { type: 'keyUp', key, code, windowsVirtualKeyCode: vk, modifiers });
     } else if (kind === 'drag') {
       const [x0, y0, x1, y1] = arg.split(',').map(Number);
       await mouse('mousePressed', x0, y0);

@@ -267,6 +267,9 @@ export class Editor {
       this.anchor.position.fromArray(centroid(this.net.points, this.selected));
       this.anchor.updateMatrixWorld();
       if (this.gizmo.object !== this.anchor) this.gizmo.attach(this.anchor);
+      // Its handles where it is drawn now, not at the next frame: a pointerdown may come first.
+      this.view.camera.updateMatrixWorld();
+      this.gizmoHelper.updateMatrixWorld(true);
     }
     this.view.requestRender();
   }
