@@ -80,10 +80,12 @@ def reddish(img) -> int:
 
 @contextmanager
 def serving(scene, **kw):
-    """A ViewServer of ``scene`` on a loop in a thread: yields (server, url)."""
-    from bsolid.viewer.server import ViewServer
+    """A ViewServer of ``scene`` (or an EditServer of an EditSession) on a
+    loop in a thread: yields (server, url)."""
+    from bsolid.viewer.edit import EditSession
+    from bsolid.viewer.server import EditServer, ViewServer
 
-    srv = ViewServer.of(scene, **kw)
+    srv = EditServer(scene, **kw) if isinstance(scene, EditSession) else ViewServer.of(scene, **kw)
     loop = asyncio.new_event_loop()
     t = threading.Thread(target=loop.run_forever, daemon=True)
     t.start()

@@ -212,7 +212,7 @@ import "./bsolid-viewer.js";
 const v = globalThis.bsolidViewer;
 const url = new URL("ws", location.href);
 url.protocol = url.protocol === "https:" ? "wss:" : "ws:";
-v.edit(document.getElementById("bsolid"), v.websocketHost(url.href));
+globalThis.bsolidView = await v.edit(document.getElementById("bsolid"), v.websocketHost(url.href));
 </script>
 </body>
 </html>
@@ -237,6 +237,15 @@ class EditServer(ViewServer):
         self.session = session
         self.page = _EDIT_PAGE.format(title=html.escape(title)).encode("utf-8")
         self.applied = 0  # edits applied (for tests and the load test)
+        self._sockets = set()
+
+    async def stop(self):
+        """Close the edit channels, then stop serving."""
+        from aiohttp import WSCloseCode
+
+        for sock in list(self._sockets):
+            await sock.close(code=WSCloseCode.GOING_AWAY, message=b"the server stops")
+        await super().stop()
 
     def origins(self):
         """The Origin headers the edit channel accepts: this server's own."""
@@ -257,7 +266,11 @@ class EditServer(ViewServer):
                 return web.Response(status=403, text="403: the edit channel takes requests from this server's own page only\n")
             sock = web.WebSocketResponse(max_msg_size=MAX_MESSAGE_BYTES, heartbeat=None)
             await sock.prepare(request)
-            await self._serve_socket(sock)
+            self._sockets.add(sock)
+            try:
+                await self._serve_socket(sock)
+            finally:
+                self._sockets.discard(sock)
             return sock
 
         app.router.add_get("/{token}/ws", ws)

@@ -1,0 +1,133 @@
+"""The editor in a real browser (bsolid edit's page), with real mouse
+events: drag a control point with the gizmo, type a weight, undo, save."""
+
+from __future__ import annotations
+
+import json
+import struct
+
+import numpy as np
+
+import bsolid
+from bsolid import io, paper
+from bsolid.viewer.edit import EditSession
+
+from .conftest import pixels, serving, wait_ready
+
+
+def _numbers(obj, path=()):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _numbers(v, path + (k,))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _numbers(v, path + (i,))
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield path, obj
+
+
+def _seq(page):
+    return int(page.locator("[data-bsolid-ready]").first.get_attribute("data-bsolid-geometry-seq") or 0)
+
+
+def _wait(page, cond, timeout=20.0, what="the page"):
+    """Poll ``cond()`` (the page's CSP has no eval, so no wait_for_function)."""
+    import time
+
+    end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out waiting for {what}")
+        page.wait_for_timeout(50)
+
+
+def _wait_seq_above(page, seq):
+    _wait(page, lambda: _seq(page) > seq, what=f"a geometry after seq {seq}")
+    page.wait_for_timeout(200)
+
+
+def test_drag_a_control_point_with_the_gizmo_then_save(page, tmp_path):
+    p = tmp_path / "nurbs.json"
+    bsolid.save(p, paper.nurbs_example(), name="nurbs")
+    before = p.read_bytes()
+    with serving(EditSession(p)) as (srv, url):
+        page.goto(url)
+        wait_ready(page)
+        page.evaluate("bsolidView.selectIndices([[4, 2, 2]])")
+        page.wait_for_timeout(300)
+        assert "1" in page.locator("[data-testid='selection']").inner_text()
+        img0 = pixels(page)
+        seq0 = _seq(page)
+        pos = page.evaluate("bsolidView.gizmoScreenPosition()")
+        page.mouse.move(pos["x"], pos["y"])
+        page.mouse.down()
+        for k in range(1, 13):
+            page.mouse.move(pos["x"] + 6 * k, pos["y"] - 8 * k)
+            page.wait_for_timeout(30)
+        page.mouse.up()
+        _wait_seq_above(page, seq0)
+        page.wait_for_timeout(500)
+        assert np.mean(np.abs(pixels(page) - img0)) > 0.002, "the boundary did not move"
+        assert srv.session.dirty and len(srv.session.undo_steps) == 1
+        assert page.locator("[data-testid='dirty']").is_visible()
+        page.locator("[data-testid='save']").click()
+        _wait(page, lambda: not page.title().startswith("* "), what="the saved marker")
+        assert not srv.session.dirty
+        assert page.problems == []
+    moved = io.load(p).control_points[4, 2, 2]
+    assert not np.array_equal(moved, paper.nurbs_example().control_points[4, 2, 2])
+    na, nb = dict(_numbers(json.loads(before))), dict(_numbers(json.loads(p.read_bytes())))
+    changed = {k for k in na if struct.pack("<d", float(na[k])) != struct.pack("<d", float(nb[k]))}
+    assert 1 <= len(changed) <= 3, changed  # the moved point's coordinates only
+
+
+def test_a_weight_typed_undo_and_an_invalid_weight(page, tmp_path):
+    p = tmp_path / "first.json"
+    bsolid.save(p, paper.first_example(), name="first")
+    before = p.read_bytes()
+    ses = EditSession(p)
+    s0 = ses.spline
+    with serving(ses) as (srv, url):
+        page.goto(url)
+        wait_ready(page)
+        page.evaluate("bsolidView.selectIndices([[2, 2, 2]])")
+        seq = _seq(page)
+        page.locator("[data-testid='weight-value']").fill("4")
+        page.locator("[data-testid='weight-apply']").click()
+        _wait_seq_above(page, seq)
+        assert srv.session.spline.rational and srv.session.spline.weights[2, 2, 2] == 4.0
+        # an invalid weight: the page shows the error and nothing changes
+        s1 = srv.session.spline
+        page.locator("[data-testid='weight-value']").fill("-1")
+        page.locator("[data-testid='weight-apply']").click()
+        err = page.locator("[data-testid='edit-error']")
+        err.wait_for(state="visible", timeout=10000)
+        assert "weight" in err.inner_text().lower()
+        assert srv.session.spline is s1
+        seq = _seq(page)
+        page.locator("[data-testid='undo']").click()
+        _wait_seq_above(page, seq)
+        assert srv.session.spline is s0  # the exact previous model
+        assert [m for m in page.problems if "weights" not in m] == []
+    assert p.read_bytes() == before  # never saved: the file is unchanged
+
+
+def test_save_refuses_when_the_file_changed_on_disk(page, tmp_path):
+    p = tmp_path / "nurbs.json"
+    bsolid.save(p, paper.nurbs_example(), name="nurbs")
+    with serving(EditSession(p)) as (srv, url):
+        page.goto(url)
+        wait_ready(page)
+        page.evaluate("bsolidView.selectIndices([[0, 0, 0]])")
+        seq = _seq(page)
+        page.locator("[data-testid='weight-value']").fill("2")
+        page.locator("[data-testid='weight-apply']").click()
+        _wait_seq_above(page, seq)
+        other = p.read_bytes().replace(b'"nurbs"', b'"theirs"')
+        p.write_bytes(other)  # someone else saved meanwhile
+        page.locator("[data-testid='save']").click()
+        err = page.locator("[data-testid='edit-error']")
+        err.wait_for(state="visible", timeout=10000)
+        assert "changed on disk" in err.inner_text()
+        assert srv.session.dirty
+    assert p.read_bytes() == other
