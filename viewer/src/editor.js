@@ -571,15 +571,17 @@ export class Editor {
     this.structural.push(this.send('insert_knot', { direction: this.knotDir.value, value }));
   }
 
+  // Not while a drag goes on: its final move comes first.
   undo() {
-    this.send('undo');
+    if (!this.drag) this.send('undo');
   }
 
   redo() {
-    this.send('redo');
+    if (!this.drag) this.send('redo');
   }
 
   save() {
+    if (this.drag) return;
     this.status.textContent = '';
     this.send('save');
   }
