@@ -26,6 +26,16 @@ def _numbers(obj, path=()):
         yield path, obj
 
 
+def _shot(page, name):
+    """Keep a screenshot for docs/editing.md when BSOLID_SHOTS names a folder
+    (``BSOLID_SHOTS=docs/img pytest tests/browser/test_editor.py``)."""
+    import os
+
+    folder = os.environ.get("BSOLID_SHOTS")
+    if folder:
+        page.screenshot(path=os.path.join(folder, f"{name}.png"))
+
+
 def _seq(page):
     return int(page.locator("[data-bsolid-ready]").first.get_attribute("data-bsolid-geometry-seq") or 0)
 
@@ -47,15 +57,17 @@ def _wait_seq_above(page, seq):
 
 
 def test_drag_a_control_point_with_the_gizmo_then_save(page, tmp_path):
-    p = tmp_path / "nurbs.json"
-    bsolid.save(p, paper.nurbs_example(), name="nurbs")
+    # Fig. 7's exact hollow cylinder (a valid solid: no folded cells drawn)
+    p = tmp_path / "cylinder.json"
+    bsolid.save(p, paper.hollow_cylinder_step(4), name="hollow cylinder")
     before = p.read_bytes()
     with serving(EditSession(p)) as (srv, url):
         page.goto(url)
         wait_ready(page)
-        page.evaluate("bsolidView.selectIndices([[4, 2, 2]])")
+        page.evaluate("bsolidView.selectIndices([[2, 4, 0]])")
         page.wait_for_timeout(300)
         assert "1" in page.locator("[data-testid='selection']").inner_text()
+        _shot(page, "editor-select")
         img0 = pixels(page)
         seq0 = _seq(page)
         pos = page.evaluate("bsolidView.gizmoScreenPosition()")
@@ -67,6 +79,7 @@ def test_drag_a_control_point_with_the_gizmo_then_save(page, tmp_path):
         page.mouse.up()
         _wait_seq_above(page, seq0)
         page.wait_for_timeout(500)
+        _shot(page, "editor-drag")
         assert np.mean(np.abs(pixels(page) - img0)) > 0.002, "the boundary did not move"
         assert srv.session.dirty and len(srv.session.undo_steps) == 1
         assert page.locator("[data-testid='dirty']").is_visible()
@@ -74,8 +87,8 @@ def test_drag_a_control_point_with_the_gizmo_then_save(page, tmp_path):
         _wait(page, lambda: not page.title().startswith("* "), what="the saved marker")
         assert not srv.session.dirty
         assert page.problems == []
-    moved = io.load(p).control_points[4, 2, 2]
-    assert not np.array_equal(moved, paper.nurbs_example().control_points[4, 2, 2])
+    moved = io.load(p).control_points[2, 4, 0]
+    assert not np.array_equal(moved, paper.hollow_cylinder_step(4).control_points[2, 4, 0])
     na, nb = dict(_numbers(json.loads(before))), dict(_numbers(json.loads(p.read_bytes())))
     changed = {k for k in na if struct.pack("<d", float(na[k])) != struct.pack("<d", float(nb[k]))}
     assert 1 <= len(changed) <= 3, changed  # the moved point's coordinates only
@@ -95,6 +108,7 @@ def test_a_weight_typed_undo_and_an_invalid_weight(page, tmp_path):
         page.locator("[data-testid='weight-value']").fill("4")
         page.locator("[data-testid='weight-apply']").click()
         _wait_seq_above(page, seq)
+        _shot(page, "editor-weight")
         assert srv.session.spline.rational and srv.session.spline.weights[2, 2, 2] == 4.0
         # an invalid weight: the page shows the error and nothing changes
         s1 = srv.session.spline

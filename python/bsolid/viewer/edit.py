@@ -333,5 +333,5 @@ class EditSession:
         scene = plot.Scene(view_point=view_point).add(plot.Lattice(self.spline), name="lattice")
         scene = scene.add(self.spline, name=self.name or "solid", opacity=0.6)
         if self.folded:
-            scene = scene.add(Folded(self.spline, self.folded), name="folded cells", opacity=0.55)
+            scene = scene.add(Folded(self.spline, self.folded), name="folded cells", opacity=0.3)
         return encode(scene, compress=compress, edit=1)
