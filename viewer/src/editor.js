@@ -15,7 +15,7 @@ const PICK_RADIUS = 8; // CSS pixels from a lattice point that a click picks it
 const SELECTED_COLOR = [0.05, 0.5, 1.0];
 const SELECTED_SIZE = 14;
 const SHOWN_INDICES = 12; // the selection box lists this many indices, then "..."
-const WEIGHT_LOG_RANGE = 1; // the weight slider spans 10^-1 .. 10^1 (log scale)
+const WEIGHT_LOG_RANGE = 2; // the weight slider spans 10^-2 .. 10^2 (log scale)
 
 const PANEL_WIDTH = 262; // CSS pixels at the view's right for the panel (the canvas takes the rest)
 const STYLE_ID = 'bsolid-editor-style';
