@@ -81,6 +81,7 @@ export class Editor {
     this.selected = []; // flat indices, sorted
     this.net = null; // {shape, points, weights, item, domain, degree, rational}
     this.drag = null;
+    this.settling = null; // a released drag until its final geometry is drawn
     this.disposed = false;
     this.options = { title, beforeunload };
     const doc = view.el.ownerDocument;
@@ -161,6 +162,8 @@ export class Editor {
 
   onError(msg) {
     this.#showError(String(msg && msg.message ? msg.message : msg));
+    if (this.settling && msg && msg.seq === this.settling.seq) this.settling = null; // the drag was refused: back
+    this.#showHighlight();
     // A refused move leaves the points where they were: the gizmo goes back to them.
     if (!this.drag) this.#placeGizmo();
     this.#refreshFields();
@@ -220,7 +223,7 @@ export class Editor {
   #dragMove() {
     if (!this.drag) return;
     const by = this.#offset();
-    this.#showHighlight(by);
+    this.#showHighlight();
     this.throttle.push(by);
     this.#refreshFields();
   }
@@ -231,24 +234,37 @@ export class Editor {
     this.throttle.flush(); // the last position goes as the final one
     const by = this.#offset();
     const moved = by.some((x) => x !== 0);
-    if (moved || drag.sent) this.#sendMove(by, true);
+    // Until the final move's geometry is drawn, the points are shown where the drag left them
+    // (a preview's geometry still on its way does not pull them back).
+    this.settling = moved || drag.sent ? { ...drag, by, seq: this.#sendMove(by, true) } : null;
     this.drag = null;
   }
 
   #sendMove(by, final) {
     const drag = this.drag;
-    if (!drag) return;
+    if (!drag) return null;
     drag.sent = true;
-    this.send('move', { indices: drag.indices, by, final });
+    return this.send('move', { indices: drag.indices, by, final });
   }
 
-  /** The selected points (moved by `by` during a drag). */
-  #showHighlight(by = null) {
+  /** The drag (or the released one still settling) whose moved positions are shown. */
+  #moving() {
+    if (this.drag) return { drag: this.drag, by: this.#offset() };
+    const st = this.settling;
+    if (st && !(this.drawnSeq !== null && this.drawnSeq >= st.seq)) return { drag: st, by: st.by };
+    this.settling = null;
+    return null;
+  }
+
+  /** The selected points (moved during a drag). */
+  #showHighlight() {
     const net = this.net;
     const n = net ? this.selected.length : 0;
     const pos = new Float32Array(3 * n);
-    if (this.drag && by) {
-      for (let s = 0; s < this.drag.flat.length; s++) for (let a = 0; a < 3; a++) pos[3 * s + a] = this.drag.positions[3 * s + a] + by[a];
+    const moving = this.#moving();
+    if (moving && moving.drag.flat.length === n) {
+      const { drag, by } = moving;
+      for (let s = 0; s < n; s++) for (let a = 0; a < 3; a++) pos[3 * s + a] = drag.positions[3 * s + a] + by[a];
     } else {
       this.selected.forEach((f, s) => {
         for (let a = 0; a < 3; a++) pos[3 * s + a] = net.points[3 * f + a];
@@ -264,7 +280,9 @@ export class Editor {
     if (!this.net || !this.selected.length) {
       this.gizmo.detach();
     } else {
-      this.anchor.position.fromArray(centroid(this.net.points, this.selected));
+      const moving = this.#moving();
+      if (moving) this.anchor.position.copy(moving.drag.start).add(new Vector3().fromArray(moving.by));
+      else this.anchor.position.fromArray(centroid(this.net.points, this.selected));
       this.anchor.updateMatrixWorld();
       if (this.gizmo.object !== this.anchor) this.gizmo.attach(this.anchor);
       // Its handles where it is drawn now, not at the next frame: a pointerdown may come first.
@@ -333,6 +351,7 @@ export class Editor {
 
   setSelection(flat) {
     if (this.drag) return; // not while dragging
+    this.settling = null;
     this.selected = flat;
     this.#selectionChanged();
   }
@@ -366,7 +385,8 @@ export class Editor {
     }
     if (n === 1) {
       const f = this.selected[0];
-      this.coords.forEach((c, a) => put(c, String(this.drag ? this.drag.positions[a] + this.#offset()[a] : net.points[3 * f + a])));
+      const moving = this.#moving();
+      this.coords.forEach((c, a) => put(c, String(moving ? moving.drag.positions[a] + moving.by[a] : net.points[3 * f + a])));
     } else {
       this.coords.forEach((c, a) => put(c, this.drag ? String(this.#offset()[a]) : '0'));
     }
