@@ -363,7 +363,7 @@ export class Editor {
     this.selBox.textContent = n ? `${n} selected: ${shown}${n > SHOWN_INDICES ? ' \u2026' : ''}` : 'nothing selected (click a control point; shift-click adds)';
     this.selBox.dataset.count = String(n);
     this.selBox.dataset.indices = JSON.stringify(list);
-    for (const b of [this.coordApply, this.weightApply, this.weightSlider, ...this.coords]) b.disabled = n === 0;
+    for (const b of [this.coordApply, this.weightApply, this.weightSlider, this.weightValue, ...this.coords]) b.disabled = n === 0;
     this.coordLabel.textContent = n > 1 ? 'offset' : 'position';
     this.#showHighlight();
     if (!this.drag) this.#placeGizmo();
