@@ -198,6 +198,7 @@ export class Editor {
     tc.addEventListener('change', () => view.requestRender());
     tc.addEventListener('dragging-changed', (e) => {
       view.controls.enabled = !e.value; // no orbiting while the gizmo drags
+      view.setInteracting(e.value);
       if (e.value) this.#dragStart();
       else this.#dragEnd();
     });

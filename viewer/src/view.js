@@ -22,6 +22,9 @@ function dirIndex(dir) {
   return d;
 }
 
+/** Frames further apart than this while interacting switch to half resolution. */
+const SLOW_FRAME_MS = 40;
+
 export class View {
   #pending = 0; // the scheduled animation frame
   #updates = 0; // the latest update() call: an earlier one that ends later is dropped
@@ -40,7 +43,15 @@ export class View {
     this.insetRight = 0; // CSS pixels at the right kept for a side panel (the editor's)
 
     this.renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, alpha: false });
-    this.renderer.setPixelRatio(Math.min(el.ownerDocument.defaultView.devicePixelRatio || 1, 2));
+    this.basePixelRatio = Math.min(el.ownerDocument.defaultView.devicePixelRatio || 1, 2);
+    this.renderer.setPixelRatio(this.basePixelRatio);
+    // Adaptive resolution: while the user turns the camera or drags a point,
+    // frames that come slower than SLOW_FRAME_MS apart (a software renderer, a
+    // weak GPU) are drawn at half the pixel ratio; full resolution returns when
+    // the interaction ends.
+    this.interacting = false;
+    this.lowRes = false;
+    this.lastFrameAt = 0;
     const canvas = this.renderer.domElement;
     canvas.style.cssText = 'display: block; position: absolute; inset: 0; width: 100%; height: 100%; outline: none; touch-action: none;';
     canvas.dataset.testid = 'canvas';
@@ -65,6 +76,8 @@ export class View {
     this.resolution = new Vector2(1, 1);
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.addEventListener('change', () => this.requestRender());
+    this.controls.addEventListener('start', () => this.setInteracting(true));
+    this.controls.addEventListener('end', () => this.setInteracting(false));
 
     this.overlay = new Overlay(el, {
       onView: (name) => this.setView(name),
@@ -119,9 +132,28 @@ export class View {
     });
   }
 
+  /** The user turns the camera or drags (true) or stopped (false): see the adaptive resolution above. */
+  setInteracting(on) {
+    this.interacting = on;
+    this.lastFrameAt = 0;
+    if (!on && this.lowRes) {
+      this.lowRes = false;
+      this.renderer.setPixelRatio(this.basePixelRatio);
+      this.resize();
+      this.requestRender();
+    }
+  }
+
   /** Draws a frame now. */
   render() {
     if (this.disposed || !this.content) return;
+    const now = performance.now();
+    if (this.interacting && !this.lowRes && this.lastFrameAt && now - this.lastFrameAt > SLOW_FRAME_MS) {
+      this.lowRes = true;
+      this.renderer.setPixelRatio(this.basePixelRatio / 2);
+      this.resize();
+    }
+    this.lastFrameAt = now;
     // The key light: from the view direction plus (-0.4, 0.3, 0.9) (world), as in the stills.
     const target = this.controls.target;
     const toEye = this.camera.position.clone().sub(target).normalize();

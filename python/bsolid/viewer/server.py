@@ -237,6 +237,7 @@ class EditServer(ViewServer):
         self.session = session
         self.page = _EDIT_PAGE.format(title=html.escape(title)).encode("utf-8")
         self.applied = 0  # edits applied (for tests and the load test)
+        self.timings = []  # seconds per applied message, model and geometry (the last 1000; benchmarks/editor.py)
         self._sockets = set()
 
     async def stop(self):
@@ -335,8 +336,13 @@ class EditServer(ViewServer):
     def _apply(self, data):
         """One message on a worker thread: the new state and, when the model
         or its picture changed, the geometry."""
+        import time
+
+        t0 = time.perf_counter()
         state = self.session.apply(data)
         self.applied += 1
         op = data.get("op")
         blob = None if op in ("save", "save_as") else self.session.blob()
+        self.timings.append(time.perf_counter() - t0)
+        del self.timings[:-1000]
         return state, blob
