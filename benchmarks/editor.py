@@ -105,7 +105,7 @@ def main():
 
     cases = [("first_example", paper.first_example(), (4, 2, 2)), ("nurbs_example", paper.nurbs_example(), (4, 2, 2)),
              ("ring_solid", paper.ring_solid(), (2, 4, 0)), ("hollow_cylinder", paper.hollow_cylinder_step(4), (2, 4, 0)),
-             ("torus", shapes.torus(), (2, 4, 4)), ("cubic NURBS 20^3", R.cubic_nurbs(20), (10, 10, 19))]
+             ("torus", shapes.torus(), (1, 4, 4)), ("cubic NURBS 20^3", R.cubic_nurbs(20), (10, 10, 19))]
     rows = []
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as p:
         b = p.chromium.launch(executable_path=os.environ.get("BSOLID_CHROMIUM", "/usr/bin/chromium"), args=ARGS)
