@@ -493,6 +493,12 @@ def write_report(rows, one, bw, out_bytes, mem_grid, mem_1e7, commit):
     if os.path.exists(notes_path):
         with open(notes_path) as fh:
             lines.append(fh.read())
+    # the sections the other benchmarks wrote (benchmarks/viewer.py, editor.py), kept
+    for extra in ("viewer.md", "editor.md"):
+        extra_path = os.path.join(HERE, extra)
+        if os.path.exists(extra_path):
+            with open(extra_path) as fh:
+                lines.append(fh.read())
     from bsolid._files import atomic_write
 
     atomic_write(path, "\n".join(lines).encode())
