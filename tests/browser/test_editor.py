@@ -7,6 +7,7 @@ import json
 import struct
 
 import numpy as np
+import pytest  # noqa: F401 - importorskip
 
 import bsolid
 from bsolid import io, paper
@@ -145,3 +146,60 @@ def test_save_refuses_when_the_file_changed_on_disk(page, tmp_path):
         assert "changed on disk" in err.inner_text()
         assert srv.session.dirty
     assert p.read_bytes() == other
+
+
+def test_the_editing_widget_in_the_browser_harness(page, tmp_path):
+    """anywidget's side played by the page (the module from a blob URL, a
+    stand-in model) and the kernel's by the real widget object: a weight set
+    in the cell updates widget.spline and calls the user's observer."""
+    import base64
+
+    pytest.importorskip("anywidget")
+    from bsolid import viewer
+
+    w = bsolid.widget(paper.first_example(), edit=True)
+    outbox = []
+    w.send = lambda content, buffers=None: outbox.append((content, [base64.b64encode(bytes(b)).decode() for b in (buffers or [])]))
+    volumes = []
+    w.observe(lambda change: volumes.append(change["new"].volume()), names="spline")
+
+    def kernel(msg):
+        outbox.clear()
+        w._on_edit(w, msg, [])
+        return list(outbox)
+
+    page.expose_function("kernel", kernel)
+    data = base64.b64encode(w._data).decode()
+    src = base64.b64encode(viewer.bundle().encode()).decode()
+    html = f"""<!DOCTYPE html><html><body style="margin:0"><div id="w" style="width:1000px;height:600px"></div>
+<script type="module">
+const dec = (b64) => Uint8Array.from(atob(b64), (c) => c.charCodeAt(0));
+const code = new TextDecoder().decode(dec("{src}"));
+const mod = await import(URL.createObjectURL(new Blob([code], {{ type: "text/javascript" }})));
+const handlers = {{}};
+const model = {{
+  get: (k) => (k === "_data" ? new DataView(dec("{data}").buffer) : k === "_edit" ? true : undefined),
+  on: (name, cb) => {{ (handlers[name] ||= []).push(cb); }}, off: () => {{}},
+  send: async (msg) => {{
+    for (const [content, bufs] of await window.kernel(msg))
+      for (const cb of handlers["msg:custom"] || []) cb(content, bufs.map((b) => new DataView(dec(b).buffer)));
+  }},
+}};
+globalThis.bsolidView = await mod.default.render({{ model, el: document.getElementById("w") }});
+</script></body></html>"""
+    path = tmp_path / "widget-edit.html"
+    path.write_text(html)
+    page.goto(path.as_uri())
+    wait_ready(page)
+    page.locator("[data-testid='edit-panel']").wait_for(state="visible", timeout=10000)
+    s0 = w.spline
+    # select a point by clicking the lattice is what a user does; the test hook picks it
+    el = page.locator("[data-bsolid-ready]").first
+    _wait(page, lambda: el.get_attribute("data-bsolid-geometry-seq") is not None, what="the hello reply")
+    page.evaluate("document.getElementById('w').bsolidView.selectIndices([[2, 2, 2]])")
+    assert "(2,2,2)" in page.locator("[data-testid='selection']").inner_text().replace(" ", "")
+    page.locator("[data-testid='weight-value']").fill("3")
+    page.locator("[data-testid='weight-apply']").click()
+    _wait(page, lambda: w.spline is not s0, what="the edit in the kernel")
+    assert w.spline.weights[2, 2, 2] == 3.0 and len(volumes) == 1
+    assert page.problems == []

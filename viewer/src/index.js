@@ -37,6 +37,7 @@ async function renderEdit(model, el) {
   try {
     // A notebook's title and tab are JupyterLab's: no "* " and no leave warning (the kernel keeps the model).
     view = await edit(el, host, { title: false, beforeunload: false });
+    el.bsolidView = view; // for scripts and tests in the page, as bsolid edit's page has globalThis.bsolidView
     if (!alive) view.dispose();
   } catch {
     view = null; // shown in el
