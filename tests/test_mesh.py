@@ -326,15 +326,23 @@ def test_collapsed_surface_edge_is_welded_and_seam_glued():
     assert len(m.boundary()) == n[1] - 1  # only the rim
 
 
-def test_quad_mesh_of_triangles():
+def test_triangle_mesh():
     V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
     T = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])  # a tetrahedron, outward
-    q = bsolid.QuadMesh(V, T)
-    assert repr(q) == "QuadMesh(4 points, 4 triangles)"
+    with pytest.raises(ValueError, match=r"cells of a QuadMesh must have shape \(M, 4\), got shape \(4, 3\); for triangles use TriangleMesh\(points, triangles\)"):
+        bsolid.QuadMesh(V, T)
+    q = bsolid.TriangleMesh(V, T)
+    assert repr(q) == "TriangleMesh(4 points, 4 triangles)"
+    assert not q.points.flags.writeable and not q.cells.flags.writeable
+    with pytest.raises(AttributeError):
+        q.points = V
+    assert q.volume() == pytest.approx(1 / 6, rel=1e-15)
     np.testing.assert_array_equal(q.triangles(), T)
     assert len(q.boundary()) == 0 and q.is_closed()
-    open_ = bsolid.QuadMesh(V, T[:3])
+    open_ = bsolid.TriangleMesh(V, T[:3])
     assert len(open_.boundary()) == 3 and not open_.is_closed()
+    with pytest.raises(ValueError, match="needs a closed surface"):
+        open_.volume()
     from bsolid import plot
 
     faces, _, _ = plot.Scene().add(q)._primitives()
@@ -342,19 +350,21 @@ def test_quad_mesh_of_triangles():
     faces, _, _ = plot.Scene().add(q, edgecolor="black")._primitives()
     assert faces[0][0].shape == (4, 3, 3)
     b = shapes.torus().mesh().boundary_mesh()
-    assert b.cells.shape[1] == 3 and b.is_closed()
+    assert isinstance(b, bsolid.TriangleMesh) and b.cells.shape[1] == 3 and b.is_closed()
+    assert 0.95 * shapes.torus().volume() < b.volume() < shapes.torus().volume()  # the inscribed polyhedron of the samples
 
 
 @pytest.mark.parametrize(
     "call, match",
     [
-        (lambda: bsolid.QuadMesh(np.zeros((3, 3)), np.array([[0, 1, 2, 0, 1]])), r"cells of a QuadMesh must have shape \(M, 3\) or \(M, 4\), got shape \(1, 5\)"),
-        (lambda: bsolid.QuadMesh(np.zeros((3, 3)), np.array([[0, 1, 3]])), r"cells must index the 3 points, got 3 at \[0, 2\]"),
-        (lambda: bsolid.QuadMesh(np.zeros((3, 3)), np.array([[0, -1, 2]])), r"cells must index the 3 points, got -1 at \[0, 1\]"),
-        (lambda: bsolid.QuadMesh(np.zeros((3, 3)), np.array([[0.0, 1, 2]])), r"cells must hold integers"),
+        (lambda: bsolid.QuadMesh(np.zeros((3, 3)), np.array([[0, 1, 2, 0, 1]])), r"cells of a QuadMesh must have shape \(M, 4\), got shape \(1, 5\)"),
+        (lambda: bsolid.TriangleMesh(np.zeros((3, 3)), np.array([[0, 1, 2, 0]])), r"cells of a TriangleMesh must have shape \(M, 3\), got shape \(1, 4\)"),
+        (lambda: bsolid.TriangleMesh(np.zeros((3, 3)), np.array([[0, 1, 3]])), r"cells must index the 3 points, got 3 at \[0, 2\]"),
+        (lambda: bsolid.TriangleMesh(np.zeros((3, 3)), np.array([[0, -1, 2]])), r"cells must index the 3 points, got -1 at \[0, 1\]"),
+        (lambda: bsolid.TriangleMesh(np.zeros((3, 3)), np.array([[0.0, 1, 2]])), r"cells must hold integers"),
         (lambda: bsolid.HexMesh(np.zeros((8, 3)), np.zeros((1, 7), int)), r"cells of a HexMesh must have shape \(M, 8\), got shape \(1, 7\)"),
         (lambda: bsolid.HexMesh(np.zeros((8, 2)), np.zeros((1, 8), int)), r"points of a HexMesh must have shape \(N, 3\), got shape \(8, 2\)"),
-        (lambda: bsolid.QuadMesh(np.full((3, 3), np.nan), np.array([[0, 1, 2]])), r"points must be finite"),
+        (lambda: bsolid.TriangleMesh(np.full((3, 3), np.nan), np.array([[0, 1, 2]])), r"points must be finite"),
         (lambda: bsolid.make_polyhedrons(np.zeros((2, 2, 2, 3)), tol=-1.0), r"tol must be finite and at least 0, got -1"),
         (lambda: bsolid.make_mesh(np.zeros((2, 2, 3)), tol=float("nan")), r"tol must be finite and at least 0, got (nan|NaN)"),
     ],

@@ -854,7 +854,7 @@ _MESHIO_FORMAT = {".vtu": "vtu", ".vtk": "vtk", ".stl": "stl", ".obj": "obj", ".
 
 
 def export_mesh(path, obj, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
-    """Write a spline's mesh (or a HexMesh / QuadMesh), by the extension:
+    """Write a spline's mesh (or a HexMesh, QuadMesh or TriangleMesh), by the extension:
     ``.vtu`` / ``.vtk`` hexahedra with point data (parameters, det J);
     ``.stl``, ``.obj``, ``.ply``, ``.off`` the boundary triangles (meshio);
     ``.glb`` / ``.gltf`` (one self-contained file) the boundary with vertex
@@ -879,7 +879,7 @@ def export_mesh(path, obj, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     is refused with a ValueError and writes no file.
     """
     _path_first("export_mesh", path, obj)
-    from .mesh import HexMesh, QuadMesh
+    from .mesh import HexMesh, QuadMesh, TriangleMesh
 
     ext = os.path.splitext(str(path))[1].lower()
     if ext not in _MESHIO_FORMAT and ext not in (".glb", ".gltf"):
@@ -889,7 +889,7 @@ def export_mesh(path, obj, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
         if obj.dim > 3:
             raise ValueError(f"{fmt} holds points of at most 3 coordinates, got {obj.dim} (a {type(obj).__name__} in R^{obj.dim})")
         mesh = obj.mesh(plot_points)
-    elif isinstance(obj, (HexMesh, QuadMesh)):
+    elif isinstance(obj, (HexMesh, QuadMesh, TriangleMesh)):
         mesh = obj
     else:
         raise TypeError(f"export_mesh needs a solid, a surface or a mesh, got {type(obj).__name__}")

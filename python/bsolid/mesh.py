@@ -31,7 +31,7 @@ from . import _core
 from ._convert import as_bool, as_float_array, per_direction
 from ._extras import require
 
-__all__ = ["QuadMesh", "HexMesh", "make_mesh", "make_polyhedrons", "HEX_FACES"]
+__all__ = ["QuadMesh", "TriangleMesh", "HexMesh", "make_mesh", "make_polyhedrons", "HEX_FACES"]
 
 #: The six faces of a VTK hexahedron as vertex positions, each counter-clockwise
 #: seen from outside a cell of positive volume (bottom, top, then the sides).
@@ -82,7 +82,8 @@ def _checked(points, cells, point_data, kind, widths, dim=None):
         raise ValueError(f"cells must hold integers, got an array of dtype {c.dtype}")
     if c.ndim != 2 or c.shape[1] not in widths:
         want = " or ".join(f"(M, {w})" for w in widths)
-        raise ValueError(f"cells of a {kind} must have shape {want}, got shape {c.shape}")
+        hint = "; for triangles use TriangleMesh(points, triangles)" if kind == "QuadMesh" and c.ndim == 2 and c.shape[1] == 3 else ""
+        raise ValueError(f"cells of a {kind} must have shape {want}, got shape {c.shape}{hint}")
     c = np.array(c, dtype=np.int64)
     bad = (c < 0) | (c >= len(pts))
     if bad.any():
@@ -128,50 +129,10 @@ class _Mesh:
         return len(self.cells)
 
 
-class QuadMesh(_Mesh):
-    """A surface mesh: ``points`` (N, dim) and ``cells`` (M, 4) quads,
-    counter-clockwise in (u, v), or (M, 3) triangles; a collapsed quad repeats
-    a point index. ``point_data`` holds the parameters ``"uv"`` of a spline's
-    mesh.
-
-    Parameters
-    ----------
-    points : array (N, dim)
-        Finite coordinates.
-    cells : integer array (M, 4) or (M, 3)
-        Point indices of each quad or triangle.
-    point_data : dict, optional
-        Arrays with one row per point.
-
-    Raises
-    ------
-    ValueError
-        Cells of another width, indices outside the points, non-finite points.
-
-    Examples
-    --------
-    >>> import numpy as np, bsolid
-    >>> tet = bsolid.QuadMesh(np.eye(4)[:, :3], [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
-    >>> tet, tet.is_closed()
-    (QuadMesh(4 points, 4 triangles), True)
-    """
+class _SurfaceMesh(_Mesh):
+    """What quad and triangle meshes share: boundary edges, closedness, export."""
 
     __slots__ = ()
-
-    def __init__(self, points, cells, point_data=None):
-        pts, c, data = _checked(points, cells, point_data, "QuadMesh", (3, 4))
-        self._set(pts, c, data, None, None)
-
-    def __repr__(self):
-        kind = "triangles" if self.cells.shape[1] == 3 else "quads"
-        return f"QuadMesh({len(self.points)} points, {len(self.cells)} {kind})"
-
-    def triangles(self) -> np.ndarray:
-        """The faces as triangles (quads split along their 0-2 diagonal), collapsed ones dropped: (K, 3)."""
-        c = self.cells
-        tris = c if c.shape[1] == 3 else np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
-        ok = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])
-        return tris[ok]
 
     def boundary(self) -> np.ndarray:
         """The boundary edges (K, 2): edges used by exactly one face."""
@@ -210,6 +171,120 @@ class QuadMesh(_Mesh):
         for k, v in self.point_data.items():
             mesh.point_data[k] = v
         return mesh
+
+
+class QuadMesh(_SurfaceMesh):
+    """A surface mesh of quads: ``points`` (N, dim) and ``cells`` (M, 4),
+    counter-clockwise in (u, v); a collapsed quad repeats a point index.
+    ``point_data`` holds the parameters ``"uv"`` of a spline's mesh. A mesh of
+    triangles is a :class:`TriangleMesh`.
+
+    Parameters
+    ----------
+    points : array (N, dim)
+        Finite coordinates.
+    cells : integer array (M, 4)
+        Point indices of each quad.
+    point_data : dict, optional
+        Arrays with one row per point.
+
+    Raises
+    ------
+    ValueError
+        Cells of another width (three columns: the message points to
+        :class:`TriangleMesh`), indices outside the points, non-finite points.
+
+    Examples
+    --------
+    >>> import numpy as np, bsolid
+    >>> g = np.stack(np.meshgrid(np.arange(3.0), np.arange(2.0), indexing="ij"), axis=-1)
+    >>> bsolid.QuadMesh(g.reshape(-1, 2), [[0, 2, 3, 1], [2, 4, 5, 3]])
+    QuadMesh(6 points, 2 quads)
+    """
+
+    __slots__ = ()
+
+    def __init__(self, points, cells, point_data=None):
+        pts, c, data = _checked(points, cells, point_data, "QuadMesh", (4,))
+        self._set(pts, c, data, None, None)
+
+    def __repr__(self):
+        kind = "triangles" if self.cells.shape[1] == 3 else "quads"
+        return f"QuadMesh({len(self.points)} points, {len(self.cells)} {kind})"
+
+    def triangles(self) -> np.ndarray:
+        """The faces as triangles (quads split along their 0-2 diagonal), collapsed ones dropped: (K, 3)."""
+        c = self.cells
+        tris = c if c.shape[1] == 3 else np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
+        ok = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])
+        return tris[ok]
+
+
+
+class TriangleMesh(_SurfaceMesh):
+    """A surface mesh of triangles: ``points`` (N, dim) and ``cells`` (M, 3),
+    the triangles in the order and with the vertex order given (nothing is
+    merged or reordered, so a deformed copy keeps the topology). A value like
+    :class:`QuadMesh`: the arrays are read-only.
+
+    Parameters
+    ----------
+    points : array (N, dim)
+        Finite coordinates.
+    triangles : integer array (M, 3)
+        Point indices of each triangle.
+    point_data : dict, optional
+        Arrays with one row per point.
+
+    Raises
+    ------
+    ValueError
+        Cells not of three columns, indices outside the points, non-finite points.
+
+    Examples
+    --------
+    >>> import numpy as np, bsolid
+    >>> V = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]]
+    >>> tet = bsolid.TriangleMesh(V, [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])   # outward
+    >>> tet, tet.is_closed(), round(tet.volume(), 12)
+    (TriangleMesh(4 points, 4 triangles), True, 0.166666666667)
+    """
+
+    __slots__ = ()
+
+    def __init__(self, points, triangles, point_data=None):
+        pts, c, data = _checked(points, triangles, point_data, "TriangleMesh", (3,))
+        self._set(pts, c, data, None, None)
+
+    def __repr__(self):
+        return f"TriangleMesh({len(self.points)} points, {len(self.cells)} triangles)"
+
+    def triangles(self) -> np.ndarray:
+        """The triangles, collapsed ones (a repeated index) dropped: (K, 3)."""
+        c = self.cells
+        ok = (c[:, 0] != c[:, 1]) & (c[:, 1] != c[:, 2]) & (c[:, 0] != c[:, 2])
+        return c if ok.all() else c[ok]
+
+    def volume(self) -> float:
+        """The volume enclosed by a closed surface in 3-D: the sum of the signed
+        tetrahedra (origin, a, b, c) / 6 (the divergence theorem), positive
+        for outward triangles. A ValueError for an open surface or points not in 3-D."""
+        if self.points.shape[1] != 3:
+            raise ValueError(f"volume() needs points in 3-D, got {self.points.shape[1]} coordinates")
+        if not self.is_closed():
+            raise ValueError(f"volume() needs a closed surface, and {len(self.boundary())} edges of this one are used by one triangle only")
+        t = self.triangles()
+        # about the centroid of the points: the same sum, less cancellation far from the origin
+        p = self.points - self.points.mean(axis=0)
+        a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+        return float(np.einsum("ij,ij->", a, np.cross(b, c)) / 6.0)
+
+    def to_trimesh(self):
+        """A ``trimesh.Trimesh`` of the same vertices and faces (``process=False``:
+        nothing merged or reordered); needs trimesh."""
+        trimesh = require("trimesh", "io", "to_trimesh()")
+
+        return trimesh.Trimesh(vertices=np.array(self.points), faces=np.array(self.cells), process=False)
 
 
 def _hex_boundary(cells):
@@ -281,9 +356,9 @@ class HexMesh(_Mesh):
             vol += np.einsum("ij,ij->i", p[:, b] - p[:, a], np.cross(p[:, c] - p[:, a], p[:, d] - p[:, a])) / 6
         return vol
 
-    def boundary_mesh(self) -> QuadMesh:
-        """The boundary as a surface mesh of triangles (cells (K, 3)), with the point data."""
-        return QuadMesh._make(self.points, np.ascontiguousarray(self.boundary(triangles=True)), self.point_data)
+    def boundary_mesh(self) -> TriangleMesh:
+        """The boundary as a :class:`TriangleMesh` (cells (K, 3)), with the point data."""
+        return TriangleMesh._make(self.points, np.ascontiguousarray(self.boundary(triangles=True)), self.point_data)
 
     def to_meshio(self):
         """A ``meshio.Mesh`` of hexahedra with the point data; needs meshio."""

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import HexMesh, QuadMesh, HEX_FACES
+from .mesh import HexMesh, QuadMesh, TriangleMesh, HEX_FACES
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface
 
 __all__ = ["Style", "Lattice", "Points", "Lines", "Scene", "plot_basis", "plot_tensor_basis"]
@@ -227,6 +227,11 @@ class Scene:
 
     @staticmethod
     def _entry(item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style):
+        # a triangle mesh given as a trimesh.Trimesh or a (points, triangles) pair: a TriangleMesh (checked, copied)
+        if isinstance(item, tuple) and len(item) == 2:
+            item = TriangleMesh(*item)
+        elif type(item).__name__ == "Trimesh" and hasattr(item, "vertices") and hasattr(item, "faces"):
+            item = TriangleMesh(np.asarray(item.vertices), np.asarray(item.faces))
         return (item, Style().styled(**style), dict(cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines))
 
     def add(self, item, *, cells=False, net=None, polygon=None, plot_points=None, knot_lines=True, **style) -> "Scene":
@@ -304,6 +309,8 @@ class Scene:
                     add_faces(item.points, item.triangles(), st, MMA_BLUE)
                 else:
                     add_faces(item.points, item.cells, st, MMA_BLUE, edge=st.edgecolor)
+            elif isinstance(item, TriangleMesh):
+                add_faces(item.points, item.triangles(), st, MMA_BLUE, edge=st.edgecolor)
             elif isinstance(item, BSplineCurve):
                 add_line(item.sample(opt["plot_points"], per_span=None if opt["plot_points"] else 16), st.color or MMA_BLUE, st.linewidth or 2.0)
                 if opt["polygon"] is None or opt["polygon"]:
