@@ -6,13 +6,13 @@
 array([1., 1., 1.])
 """
 
-from . import knots, shapes
+from . import ffd, knots, shapes
 from ._limits import limits, set_limits, _from_environment
-from .mesh import HexMesh, QuadMesh, make_mesh, make_polyhedrons
+from .mesh import HexMesh, QuadMesh, TriangleMesh, make_mesh, make_polyhedrons
 from .io import FileFormatError, Model, PrecisionWarning, from_dict, load, load_model, save, to_dict
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface, basis
 
-__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "knots", "shapes", "HexMesh", "QuadMesh", "make_mesh", "make_polyhedrons",
+__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "ffd", "knots", "shapes", "HexMesh", "QuadMesh", "TriangleMesh", "make_mesh", "make_polyhedrons",
            "save", "load", "load_model", "to_dict", "from_dict", "FileFormatError", "Model", "PrecisionWarning", "limits", "set_limits"]
 _from_environment()
 __version__ = "0.1.0"
