@@ -450,3 +450,132 @@ def test_mesh_files_that_do_not_load(tmp_path):
     with pytest.raises(ValueError, match="nothing to write"):
         ffd.write_mesh(tmp_path / "e.stl", (np.zeros((0, 3)), np.zeros((0, 3), dtype=int)))
     assert not (tmp_path / "e.stl").exists()
+
+
+# ----- requirement 4: the command line ----------------------------------------------------------
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+
+from bsolid import cli  # noqa: E402
+
+
+def bsolid_cli(*args):
+    return subprocess.run([sys.executable, "-m", "bsolid.cli", *map(str, args)], capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture
+def sphere_stl(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    pytest.importorskip("meshio")
+    s = trimesh.creation.icosphere(subdivisions=3)
+    path = tmp_path / "part.stl"
+    ffd.write_mesh(path, (np.asarray(s.vertices) * (2.0, 1.0, 0.5), np.asarray(s.faces)))
+    return path
+
+
+def test_cli_lattice_edit_deform(sphere_stl, tmp_path):
+    for cmd in ("lattice", "deform"):
+        r = bsolid_cli(cmd, "--help")
+        assert r.returncode == 0 and f"usage: bsolid {cmd}" in r.stdout
+    lat = tmp_path / "lattice.json"
+    r = bsolid_cli("lattice", sphere_stl, "--shape", 6, 6, 4, "-o", lat)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    assert r.stdout.startswith(f"wrote {lat}: a 6 x 6 x 4 lattice of degree 3, 3, 3 around the 642 vertices")
+    # edit the lattice file as an editor would: another control net, the same file otherwise
+    model = bsolid.load_model(lat)
+    lattice = model[0].spline
+    cp = np.array(lattice.control_points)
+    cp[2, 3, 3] += (0.0, 0.0, 0.4)
+    edited = bsolid.BSplineSolid(cp, degree=lattice.degree, knots=[list(k) for k in lattice.knots])
+    bsolid.save(lat, [bsolid.io.Entry("lattice", edited)], metadata=model.metadata)
+    out = tmp_path / "bent.ply"
+    r = bsolid_cli("deform", sphere_stl, "--lattice", lat, "-o", out)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    assert r.stdout.startswith(f"wrote {out}: 642 vertices, 1280 triangles; volume before ") and ", after " in r.stdout
+    before, after = (float(x.split(",")[0]) for x in r.stdout.strip().split("volume before ")[1].split(", after "))
+    mesh, bent = ffd.read_mesh(sphere_stl), ffd.read_mesh(out)
+    assert before == pytest.approx(mesh.volume(), rel=1e-11) and after == pytest.approx(bent.volume(), rel=1e-11) and after > before
+    # the same as in Python, the topology and vertex order kept
+    want = FFD.around(mesh.points, shape=(6, 6, 4), degree=3, padding=0.05).moved(index=(2, 3, 3), by=(0, 0, 0.4)).deform()
+    np.testing.assert_array_equal(bent.cells, mesh.cells)
+    np.testing.assert_allclose(bent.points, want, rtol=0, atol=1e-13)
+
+
+def test_cli_deform_by_a_torus_lattice_reports_points_outside(tmp_path):
+    pytest.importorskip("meshio")
+    torus = shapes.torus(2.0, 1.0)
+    V = torus.evaluate(np.random.default_rng(0).uniform([0, 0, 0], [0.9, 1, 1], (30, 3)))
+    V = np.concatenate([V, [[0.0, 0.0, 0.0]]])
+    F = np.array([[0, 1, 2], [2, 3, 30]])
+    mesh = tmp_path / "m.obj"
+    ffd.write_mesh(mesh, (V, F))
+    f = FFD(torus).moved(layer=("u", 1), by=(0, 0, 0.5))
+    ffd.save(tmp_path / "t.json", f)
+    r = bsolid_cli("deform", mesh, "--lattice", tmp_path / "t.json", "-o", tmp_path / "out.vtu")
+    assert r.returncode == 0, r.stderr
+    assert "31 vertices, 2 triangles; 1 outside the lattice, left where they were; volume before none (the surface is not closed)" in r.stdout
+    back = ffd.read_mesh(tmp_path / "out.vtu")
+    np.testing.assert_array_equal(back.points[30], [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(back.points[:30], f.deform(V[:30]), rtol=0, atol=1e-13)
+    r = bsolid_cli("deform", mesh, "--lattice", tmp_path / "t.json", "-o", tmp_path / "no.vtu", "--outside", "raise")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "1 of 31 lie outside the lattice" in r.stderr
+    assert not (tmp_path / "no.vtu").exists()
+
+
+def test_cli_fold_is_a_warning(sphere_stl, tmp_path):
+    f = FFD.around(ffd.read_mesh(sphere_stl).points, shape=4, degree=2)
+    lo, hi = f.box
+    ffd.save(tmp_path / "fold.json", f.moved(layer=("u", 0), by=(2 * (hi[0] - lo[0]), 0, 0)))
+    r = bsolid_cli("deform", sphere_stl, "--lattice", tmp_path / "fold.json", "-o", tmp_path / "f.stl")
+    assert r.returncode == 0 and (tmp_path / "f.stl").exists()
+    assert r.stderr.startswith("bsolid deform: warning: the deformed lattice folds") and r.stderr.count("\n") == 1
+
+
+def test_cli_progress_on_a_terminal(sphere_stl, tmp_path, monkeypatch):
+    seen = []
+
+    class Bar:
+        def __call__(self, done, total, what):
+            seen.append((done, total))
+
+    monkeypatch.setattr(cli, "_Progress", Bar)
+    monkeypatch.setattr(cli, "_DEFORM_BLOCK", 100)
+    assert cli.main(["lattice", str(sphere_stl), "-o", str(tmp_path / "l.json")]) == 0
+    assert cli.main(["deform", str(sphere_stl), "--lattice", str(tmp_path / "l.json"), "-o", str(tmp_path / "b.obj")]) == 0
+    assert seen == [(k, 642) for k in range(0, 642, 100)] + [(642, 642)]
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    "make, args, message",
+    [
+        (lambda d: _write(d / "empty.obj", "# nothing\n"), ["lattice"], r"empty.obj: the mesh is empty \(no points\)"),
+        (lambda d: _write(d / "nan.obj", "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n"), ["lattice"], r"points must be finite"),
+        (lambda d: _write(d / "inf.off", "OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n"), ["lattice"], r"points must be finite"),
+        (lambda d: _write(d / "flat.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), ["lattice", "--padding", "0"], r"points are flat in z \(zero extent\) and padding is 0"),
+        (lambda d: _write(d / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n"), ["lattice", "--shape", "3", "--degree", "3"], r"shape must be at least degree \+ 1"),
+        (lambda d: _write(d / "broken.stl", "solid x\nfacet normal 0 0\ngarbage"), ["lattice"], r"broken.stl: not a readable STL mesh"),
+        (lambda d: d / "missing.ply", ["lattice"], r"missing.ply: no such file"),
+        (lambda d: _write(d / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n"), ["deform", "--lattice", "SURFACE"], r"the lattice must be a solid in 3-D, got BSplineSurface"),
+        (lambda d: _write(d / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n"), ["deform", "--lattice", "NOTJSON"], r"NOTJSON|not UTF-8|malformed JSON"),
+    ],
+)
+def test_cli_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, make, args, message):
+    pytest.importorskip("meshio")
+    mesh = make(tmp_path)
+    bsolid.save(tmp_path / "surface.json", shapes.torus().boundary()[0])
+    (tmp_path / "notjson.json").write_text("{ no")
+    args = [str(tmp_path / "surface.json") if a == "SURFACE" else str(tmp_path / "notjson.json") if a == "NOTJSON" else a for a in args]
+    out = tmp_path / ("out.json" if args[0] == "lattice" else "out.stl")
+    r = bsolid_cli(args[0], mesh, *args[1:], "-o", out)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert r.stderr.count("\n") == 1 and r.stderr.startswith(f"bsolid {args[0]}: "), r.stderr
+    import re
+
+    assert re.search(message, r.stderr), r.stderr
+    assert not out.exists() and r.stdout == ""

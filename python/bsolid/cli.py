@@ -1,7 +1,8 @@
 """The ``bsolid`` command line (``bsolid --help``, ``bsolid COMMAND --help``).
 
 Commands: ``info FILE...``, ``render FILE -o OUT``, ``export FILE -o OUT``,
-``convert IN OUT``, ``paper --out DIR``, ``examples --out DIR``, ``demo``.
+``convert IN OUT``, ``paper --out DIR``, ``examples --out DIR``, ``demo``,
+``lattice MESH -o OUT.json``, ``deform MESH --lattice L.json -o OUT``.
 
 Exit codes: 0 done; 1 nothing useful could be written (an export whose mesh
 is empty) or out of memory; 2 bad input, a bad file or a missing optional
@@ -395,6 +396,86 @@ def _cmd_demo(args):
     return paper.main()
 
 
+# ----- free-form deformation: bsolid lattice, bsolid deform (bsolid.ffd) ----------------------------
+
+#: Vertices per block of ``bsolid deform``: the progress bar moves once per block.
+_DEFORM_BLOCK = 1 << 16
+
+
+def _mesh_path(path, what):
+    """A mesh path whose extension bsolid.ffd reads or writes, checked before any work."""
+    from . import ffd
+
+    ext = os.path.splitext(str(path))[1].lower()
+    if ext not in ffd.MESH_FORMATS:
+        raise UsageError(f"{what} {path!r} must end in {', '.join(ffd.MESH_FORMATS)}")
+    return ext
+
+
+def _volume_text(mesh):
+    return f"{mesh.volume():.12g}" if mesh.is_closed() else "none (the surface is not closed)"
+
+
+def _cmd_lattice(args):
+    from . import _extras, ffd
+
+    _extras.require(ffd.MESH_FORMATS[_mesh_path(args.mesh, "MESH")], "io", "bsolid lattice")
+    if not str(args.output).lower().endswith(".json"):
+        raise UsageError(f"-o {args.output!r}: a lattice is written as bsolid JSON, so OUT must end in .json")
+    for name, values in (("--shape", args.shape), ("--degree", args.degree)):
+        if len(values) not in (1, 3):
+            raise UsageError(f"{name} takes one number or three (u v w), got {len(values)}")
+    mesh = ffd.read_mesh(args.mesh)
+    f = ffd.FFD.around(mesh.points, shape=args.shape if len(args.shape) == 3 else args.shape[0],
+                       degree=args.degree if len(args.degree) == 3 else args.degree[0], padding=args.padding)
+    ffd.save(args.output, f)
+    lo, hi = f.box
+    print(f"wrote {args.output}: a {' x '.join(map(str, f.shape))} lattice of degree {', '.join(map(str, f.lattice.degree))} "
+          f"around the {len(mesh.points)} vertices of {args.mesh}, box {[round(x, 6) for x in lo.tolist()]} to {[round(x, 6) for x in hi.tolist()]}")
+    return 0
+
+
+def _cmd_deform(args):
+    import warnings
+
+    import numpy as np
+
+    from . import _extras, ffd
+    from .mesh import TriangleMesh
+
+    _extras.require(ffd.MESH_FORMATS[_mesh_path(args.mesh, "MESH")], "io", "bsolid deform")
+    _extras.require(ffd.MESH_FORMATS[_mesh_path(args.output, "-o")], "io", "bsolid deform")
+    mesh = ffd.read_mesh(args.mesh)
+    f = ffd.load(args.lattice, outside=args.outside)
+    V = np.asarray(mesh.points)
+    out = np.empty_like(V)
+    bar = _Progress()
+    n = len(V)
+    outside = 0
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        # in blocks, so that a big mesh shows its progress (the embedding by
+        # inversion is the slow part for a lattice that is not a box)
+        for start in range(0, n, _DEFORM_BLOCK):
+            if n > _DEFORM_BLOCK:
+                bar(start, n, "vertices")
+            part = f.embed(V[start:start + _DEFORM_BLOCK])
+            out[start:start + _DEFORM_BLOCK] = part.deform()
+            outside += int((~part.inside).sum())
+        if n > _DEFORM_BLOCK:
+            bar(n, n, "done")
+    bent = TriangleMesh(out, mesh.cells)
+    ffd.write_mesh(args.output, bent)
+    seen = set()
+    for w in caught:
+        if str(w.message) not in seen:
+            seen.add(str(w.message))
+            print(f"bsolid deform: warning: {w.message}", file=sys.stderr)
+    kept = f"; {outside} outside the lattice, left where they were" if outside else ""
+    print(f"wrote {args.output}: {n} vertices, {len(mesh.cells)} triangles{kept}; volume before {_volume_text(mesh)}, after {_volume_text(bent)}")
+    return 0
+
+
 def _version():
     try:
         from importlib.metadata import PackageNotFoundError, version
@@ -466,7 +547,34 @@ def _parser():
     ex.set_defaults(func=_cmd_examples)
     d = sub.add_parser("demo", help="print the summary of the paper's examples")
     d.set_defaults(func=_cmd_demo)
+    _ffd_parsers(sub)
     return p
+
+
+_MESH_HELP = "a triangle mesh: .stl, .obj, .ply, .off, .vtu, .vtk (meshio) or .glb, .gltf (trimesh)"
+
+
+def _ffd_parsers(sub):
+    """The subcommands of free-form deformation (docs/ffd.md)."""
+    la = sub.add_parser("lattice", help="write a box lattice around a mesh, for bsolid deform",
+                        description="Write a box lattice (B-spline, clamped uniform knots) around the vertices of MESH as bsolid JSON: "
+                                    "move its control points (by hand, or in Python with bsolid.ffd), then bend the mesh with bsolid deform.")
+    la.add_argument("mesh", metavar="MESH", help=_MESH_HELP)
+    la.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.json, the lattice")
+    la.add_argument("--shape", type=int, nargs="+", default=[4], metavar="N", help="control points per direction: N, or NU NV NW (default 4)")
+    la.add_argument("--degree", type=int, nargs="+", default=[3], metavar="P", help="degree per direction: P, or PU PV PW (default 3)")
+    la.add_argument("--padding", type=float, default=0.05, help="the box beyond the mesh, a fraction of its longest side (default 0.05)")
+    la.set_defaults(func=_cmd_lattice)
+    de = sub.add_parser("deform", help="bend a mesh with a lattice written by bsolid lattice",
+                        description="Embed the vertices of MESH in the undeformed lattice of LATTICE and write them where the "
+                                    "(moved) lattice takes them: the triangles, their order and the vertex order are kept. "
+                                    "Prints the enclosed volume before and after for a closed mesh.")
+    de.add_argument("mesh", metavar="MESH", help=_MESH_HELP)
+    de.add_argument("--lattice", required=True, metavar="LATTICE", help="a lattice file of bsolid lattice (bsolid JSON)")
+    de.add_argument("-o", "--output", required=True, metavar="OUT", help="the bent mesh, in any format MESH may have")
+    de.add_argument("--outside", choices=["keep", "raise"], default="keep",
+                    help="vertices outside the lattice: leave them where they are (keep, default) or stop with an error (raise)")
+    de.set_defaults(func=_cmd_deform)
 
 
 # ----- errors and exit codes ---------------------------------------------------------------------

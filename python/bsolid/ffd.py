@@ -658,6 +658,8 @@ def read_mesh(path):
     except Exception as exc:  # noqa: BLE001 - every reader's failure is a bad file
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise FileFormatError(f"{path}: not a readable {ext[1:].upper()} mesh: {msg}") from None
+    if V.size == 0:
+        raise FileFormatError(f"{path}: the mesh is empty (no points)")
     if V.ndim != 2 or V.shape[1] not in (2, 3):
         raise FileFormatError(f"{path}: points must have 2 or 3 coordinates, got shape {V.shape}")
     if V.shape[1] == 2:
