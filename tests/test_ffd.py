@@ -579,3 +579,17 @@ def test_cli_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, make, arg
 
     assert re.search(message, r.stderr), r.stderr
     assert not out.exists() and r.stdout == ""
+
+
+def test_benchmark_checks_agree_on_small_sizes():
+    """benchmarks/ffd.py --quick: splinepy's FFD agrees with bsolid on the
+    benchmark's own data (no timing is asserted)."""
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
+    pytest.importorskip("splinepy")
+    import importlib
+
+    bench = importlib.import_module("ffd")
+    assert bench.__file__.endswith(os.path.join("benchmarks", "ffd.py"))
+    _, checks = bench.case_deform(3000, quick=True)
+    assert all(err <= 1e-12 * 10 for _, _, err in checks)
+    assert bench.case_torus(200)["not converged"] == 0
