@@ -289,8 +289,9 @@ def test_fold_warns_once_and_still_deforms():
     lo, hi = f.box
     folded = f.moved(layer=("u", 0), by=(1.8 * (hi[0] - lo[0]), 0, 0))  # the first layer pushed past the last
     assert folded.folds()
-    with pytest.warns(FoldWarning, match=r"the deformed lattice folds \(det J changes sign in \d+ of \d+ knot-span cells"):
+    with pytest.warns(FoldWarning, match=r"the deformed lattice folds \(det J changes sign in \d+ of \d+ knot-span cells") as rec:
         out = folded.deform()
+    assert rec[0].filename == __file__  # the warning points at the caller's line
     assert out.shape == P.shape and np.isfinite(out).all()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -405,7 +406,8 @@ def test_flat_points_get_a_box_from_the_padding():
         (lambda: FFD.around(GOOD, shape=(6, 3, 6), degree=3), ValueError,
          r"shape must be at least degree \+ 1 in every direction: the v-direction has 3 control points and degree 3, so it needs at least 4"),
         (lambda: FFD.around(GOOD, shape=(4, 4), degree=3), ValueError, r"shape must be one integer or three \(u, v, w\), got 2 values"),
-        (lambda: FFD.around(GOOD, degree=0), ValueError, r"degree must be at least 1 in every direction, got 0 in the u-direction"),
+        (lambda: FFD.around(GOOD, degree=0), ValueError, r"degree must be from 1 to \d+ in every direction, got 0 in the u-direction"),
+        (lambda: FFD.around(GOOD, shape=10**6, degree=1), ValueError, r"shape: a lattice of 1000000 x 1000000 x 1000000 control points would need 24000000000000000000 bytes, above the limit"),
         (lambda: FFD.around(GOOD, outside="drop"), ValueError, r"outside must be 'keep' or 'raise', got 'drop'"),
         (lambda: FFD(shapes.torus().boundary()[0]), TypeError, r"solid must be a BSplineSolid \(the lattice\), got BSplineSurface"),
         (lambda: FFD(bsolid.BSplineSolid(np.zeros((2, 2, 2, 2)), degree=1)), ValueError, r"the lattice must be a solid in 3-D, got control points of 2 coordinates"),
@@ -561,6 +563,7 @@ def _write(path, text):
         (lambda d: _write(d / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n"), ["lattice", "--shape", "3", "--degree", "3"], r"shape must be at least degree \+ 1"),
         (lambda d: _write(d / "broken.stl", "solid x\nfacet normal 0 0\ngarbage"), ["lattice"], r"broken.stl: not a readable STL mesh"),
         (lambda d: d / "missing.ply", ["lattice"], r"missing.ply: no such file"),
+        (lambda d: _write(d / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n"), ["lattice", "--shape", "100000"], r"--shape takes numbers from 1 to 1000 on the command line, got 100000"),
         (lambda d: _write(d / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n"), ["deform", "--lattice", "SURFACE"], r"the lattice must be a solid in 3-D, got BSplineSurface"),
         (lambda d: _write(d / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n"), ["deform", "--lattice", "NOTJSON"], r"NOTJSON|not UTF-8|malformed JSON"),
     ],
@@ -593,3 +596,30 @@ def test_benchmark_checks_agree_on_small_sizes():
     _, checks = bench.case_deform(3000, quick=True)
     assert all(err <= 1e-12 * 10 for _, _, err in checks)
     assert bench.case_torus(200)["not converged"] == 0
+
+
+FUZZ_MESH = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
+
+
+@settings(max_examples=40)
+@given(st.lists(st.sampled_from(["lattice", "deform", "m.obj", "l.json", "o.stl", "o.txt", "x", "-o", "--lattice", "--shape", "--degree",
+                                 "--padding", "--outside", "keep", "raise", "0", "1", "3", "-2", "1e309", "nan", "2000", "4", "--help"]),
+                max_size=10))
+def test_cli_fuzz_never_raises(tmp_path_factory, argv):
+    """Arbitrary command lines of lattice and deform: an exit code, never a traceback."""
+    d = tmp_path_factory.mktemp("fuzz")
+    (d / "m.obj").write_text(FUZZ_MESH)
+    cwd = os.getcwd()
+    os.chdir(d)
+    try:
+        import contextlib
+        import io
+
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            try:
+                rc = cli.main(argv)
+            except SystemExit as exc:
+                rc = exc.code
+    finally:
+        os.chdir(cwd)
+    assert rc in (0, 1, 2)

@@ -398,6 +398,8 @@ def _cmd_demo(args):
 
 # ----- free-form deformation: bsolid lattice, bsolid deform (bsolid.ffd) ----------------------------
 
+#: Largest ``--shape`` count of ``bsolid lattice`` in one direction.
+MAX_LATTICE_SIDE = 1000
 #: Vertices per block of ``bsolid deform``: the progress bar moves once per block.
 _DEFORM_BLOCK = 1 << 16
 
@@ -422,9 +424,11 @@ def _cmd_lattice(args):
     _extras.require(ffd.MESH_FORMATS[_mesh_path(args.mesh, "MESH")], "io", "bsolid lattice")
     if not str(args.output).lower().endswith(".json"):
         raise UsageError(f"-o {args.output!r}: a lattice is written as bsolid JSON, so OUT must end in .json")
-    for name, values in (("--shape", args.shape), ("--degree", args.degree)):
+    for name, values, top in (("--shape", args.shape, MAX_LATTICE_SIDE), ("--degree", args.degree, MAX_LATTICE_SIDE - 1)):
         if len(values) not in (1, 3):
             raise UsageError(f"{name} takes one number or three (u v w), got {len(values)}")
+        if not all(1 <= v <= top for v in values):
+            raise UsageError(f"{name} takes numbers from 1 to {top} on the command line, got {' '.join(map(str, values))}")
     mesh = ffd.read_mesh(args.mesh)
     f = ffd.FFD.around(mesh.points, shape=args.shape if len(args.shape) == 3 else args.shape[0],
                        degree=args.degree if len(args.degree) == 3 else args.degree[0], padding=args.padding)

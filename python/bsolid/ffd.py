@@ -81,15 +81,14 @@ def _per_dir(value, name):
 
 def _clamped_uniform(n, p):
     """The clamped uniform knot vector of n control points of degree p on [0, 1]."""
-    inner = [i / (n - p) for i in range(1, n - p)]
-    return [0.0] * (p + 1) + inner + [1.0] * (p + 1)
+    return np.concatenate([np.zeros(p + 1), np.arange(1, n - p) / (n - p), np.ones(p + 1)])
 
 
 def _greville(knots, p, n):
     """The Greville abscissae (mean of p consecutive knots): with control
     points there, a B-spline is the identity ``sum g_i N_i(u) = u``."""
-    k = np.asarray(knots)
-    return np.array([k[i + 1:i + p + 1].mean() for i in range(n)])
+    c = np.concatenate([[0.0], np.cumsum(knots)])
+    return (c[p + 1:p + 1 + n] - c[1:1 + n]) / p
 
 
 def _caller_level():
@@ -240,12 +239,18 @@ class FFD:
         pts = _points(points)
         deg = _per_dir(degree, "degree")
         shp = _per_dir(shape, "shape")
+        from ._limits import MAX_DEGREE, limits
+
         for d in range(3):
-            if deg[d] < 1:
-                raise ValueError(f"degree must be at least 1 in every direction, got {deg[d]} in the {_NAMES[d]}-direction")
+            if not 1 <= deg[d] <= MAX_DEGREE:
+                raise ValueError(f"degree must be from 1 to {MAX_DEGREE} in every direction, got {deg[d]} in the {_NAMES[d]}-direction")
             if shp[d] < deg[d] + 1:
                 raise ValueError(f"shape must be at least degree + 1 in every direction: the {_NAMES[d]}-direction has "
                                  f"{shp[d]} control points and degree {deg[d]}, so it needs at least {deg[d] + 1}")
+        need = math.prod(shp) * 3 * 8
+        if need > limits()["max_bytes"]:
+            raise ValueError(f"shape: a lattice of {' x '.join(map(str, shp))} control points would need {need} bytes, above the limit of "
+                             f"{limits()['max_bytes']} bytes (bsolid.set_limits(max_bytes=...) or BSOLID_MAX_BYTES raises it)")
         pad = float(as_float_array(padding, "padding"))
         if not (pad >= 0 and math.isfinite(pad)):
             raise ValueError(f"padding must be a finite number of at least 0, got {padding!r}")
@@ -258,7 +263,7 @@ class FFD:
             d = int(np.argmin(ext))
             raise ValueError(f"points are flat in {'xyz'[d]} (zero extent) and padding is 0: give padding > 0 for a box of some thickness")
         lo, hi = lo - pad * size, hi + pad * size
-        knots = [_clamped_uniform(shp[d], deg[d]) for d in range(3)]
+        knots = [_clamped_uniform(shp[d], deg[d]) for d in range(3)]  # before the Greville abscissae: as the solid stores them
         g = [lo[d] + (hi[d] - lo[d]) * _greville(knots[d], deg[d], shp[d]) for d in range(3)]
         # the ends exactly: Greville abscissae 0 and 1 of a clamped vector
         for d in range(3):
