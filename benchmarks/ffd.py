@@ -81,6 +81,8 @@ def case_deform(n, shape=8, degree=3, padding=0.05, quick=False):
     def bsolid_pipeline():
         return bend(ffd.FFD.around(V, shape=shape, degree=degree, padding=padding)).deform()
 
+    made = splinepy.FFD(mesh=gustaf.Vertices(V), spline=sp, padding=padding * size)
+
     ours = g.deform()
     err = check("F1 deform", splinepy_pipeline(), ours, float(np.max(np.abs(ours))))
     check("F1 pipeline", bsolid_pipeline(), ours, float(np.max(np.abs(ours))), tol=0.0)
@@ -92,6 +94,7 @@ def case_deform(n, shape=8, degree=3, padding=0.05, quick=False):
     t = {
         "bsolid pipeline": median_time(bsolid_pipeline),
         "splinepy pipeline": median_time(splinepy_pipeline, repeat=3, min_time=0),
+        "splinepy deform": median_time(lambda: made.mesh, repeat=3, min_time=0),
         "deform embedded": median_time(lambda: g.deform()),
         "deform anew": median_time(lambda: g.deform(W)),
         "kernel": median_time(lambda: g.lattice.evaluate(params)),
@@ -132,6 +135,7 @@ def section(t, torus, n, commit):
         f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid (lattice, embedding, move, deformation) | {t['bsolid pipeline'] * 1e3:.2f} ms | 1.00 | `bend(FFD.around(V, 8, 3)).deform()` |",
         f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | splinepy FFD (the same) | {t['splinepy pipeline'] * 1e3:.2f} ms | {r('splinepy pipeline', 'bsolid pipeline'):.2f} | `FFD(mesh, spline, padding).mesh` |",
         f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid `deform()` of the embedded vertices | {t['deform embedded'] * 1e3:.2f} ms | {r('deform embedded', 'bsolid pipeline'):.2f} | {t['deform embedded'] / t['kernel']:.2f} x the kernel |",
+        f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | splinepy FFD `.mesh` of the embedded vertices | {t['splinepy deform'] * 1e3:.2f} ms | {r('splinepy deform', 'bsolid pipeline'):.2f} | {t['splinepy deform'] / t['deform embedded']:.1f} x bsolid's `deform()` |",
         f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid `deform(W)`: embedding + evaluation | {t['deform anew'] * 1e3:.2f} ms | {r('deform anew', 'bsolid pipeline'):.2f} | {t['deform anew'] / t['kernel']:.2f} x the kernel; the embedding alone {t['embed'] * 1e3:.2f} ms |",
         f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid scattered-evaluation kernel `lattice.evaluate(params)` | {t['kernel'] * 1e3:.2f} ms | {r('kernel', 'bsolid pipeline'):.2f} | {t['kernel'] / n * 1e9:.1f} ns per vertex |",
         f"| F2 embed {torus['n']:.0e} points in a torus lattice by inversion | bsolid `FFD(torus, points)` | {torus['seconds'] * 1e3:.1f} ms | | {torus['not converged']} not converged; largest distance {torus['max distance']:.2g}; iterations not reported by the core |",
@@ -141,6 +145,8 @@ def section(t, torus, n, commit):
     ]
     x = r("splinepy pipeline", "bsolid pipeline")
     lines.append(f"| deform 1e6 vertices >= 10 x faster than splinepy's FFD | {x:.1f} x ({t['bsolid pipeline'] * 1e3:.1f} ms vs {t['splinepy pipeline'] * 1e3:.1f} ms) | {'yes' if x >= 10 else f'no, short by {10 / x:.2f} x'} |")
+    x = t["splinepy deform"] / t["deform embedded"]
+    lines.append(f"| the same, the deformation of embedded vertices alone | {x:.1f} x ({t['deform embedded'] * 1e3:.1f} ms vs {t['splinepy deform'] * 1e3:.1f} ms) | {'yes' if x >= 10 else f'no, short by {10 / x:.2f} x'} |")
     y = t["deform anew"] / t["kernel"]
     lines.append(f"| embedding + evaluation <= 2 x one scattered evaluation | {y:.2f} x ({t['deform anew'] * 1e3:.1f} ms vs {t['kernel'] * 1e3:.1f} ms) | {'yes' if y <= 2 else f'no, {y / 2:.2f} x over'} |")
     lines += ["", END]

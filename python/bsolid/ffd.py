@@ -68,6 +68,20 @@ def _points(points, name="points"):
     return p
 
 
+def _bounds(p, m=1024):
+    """``(lo, hi)`` of points (N, 3) per coordinate. numpy's ``min(axis=0)``
+    of a tall (N, 3) array is some 25 times slower than a reduction over
+    contiguous rows: the points are reduced as rows of 3 m values first."""
+    n = (len(p) // m) * m
+    if n == 0:
+        return p.min(axis=0), p.max(axis=0)
+    rows = p[:n].reshape(-1, 3 * m)
+    lo, hi = rows.min(axis=0).reshape(m, 3).min(axis=0), rows.max(axis=0).reshape(m, 3).max(axis=0)
+    if n < len(p):
+        lo, hi = np.minimum(lo, p[n:].min(axis=0)), np.maximum(hi, p[n:].max(axis=0))
+    return lo, hi
+
+
 def _per_dir(value, name):
     """One int for the three directions, or three."""
     if isinstance(value, (list, tuple, np.ndarray)):
@@ -184,8 +198,8 @@ class FFD:
         put(self, "_inside", None)
         put(self, "_fold_checked", lattice is ref)
 
-    def _embed_into_self(self, points):
-        pts = _points(points)
+    def _embed_into_self(self, points, checked=False):
+        pts = points if checked else _points(points)
         params, inside = self._embed(pts)
         object.__setattr__(self, "_points", _readonly(np.array(pts)))
         object.__setattr__(self, "_params", _readonly(params))
@@ -254,7 +268,7 @@ class FFD:
         pad = float(as_float_array(padding, "padding"))
         if not (pad >= 0 and math.isfinite(pad)):
             raise ValueError(f"padding must be a finite number of at least 0, got {padding!r}")
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        lo, hi = _bounds(pts)
         ext = hi - lo
         size = float(ext.max())
         if not size > 0:
@@ -272,7 +286,7 @@ class FFD:
         ref = BSplineSolid(cp, degree=deg, knots=knots)
         self = object.__new__(cls)
         self._init(ref, ref, (_readonly(lo), _readonly(hi)), outside, None)
-        self._embed_into_self(pts)
+        self._embed_into_self(pts, checked=True)
         return self
 
     # ----- immutability -----------------------------------------------------
