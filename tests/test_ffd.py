@@ -264,7 +264,8 @@ def test_normals_and_determinant_follow_the_jacobian(kind):
     m = g.deform_normals(n)
     np.testing.assert_allclose(np.linalg.norm(m, axis=1), 1.0, rtol=0, atol=1e-14)
     if M is None:
-        _, M = g._jacobians(None)
+        _, _, J, Jr = g._jacobians(None)
+        M = J @ np.linalg.inv(Jr)
     # a tangent t (n . t = 0) maps to M t, and the new normal is orthogonal to it
     t1 = np.cross(n, rng.normal(size=X.shape))
     t2 = np.cross(n, t1)
@@ -276,6 +277,17 @@ def test_normals_and_determinant_follow_the_jacobian(kind):
     want = np.linalg.solve(np.transpose(M, (0, 2, 1)), n[..., None])[..., 0]
     assert np.all(np.einsum("ai,ai->a", m, want) > 0)
     np.testing.assert_allclose(g.jacobian_determinant(), np.linalg.det(M), rtol=1e-7 if kind != "torus" else 1e-12)
+
+
+def test_points_on_a_collapsed_axis_do_not_break_normals():
+    """On a torus lattice's centre circle J_ref is singular: normals still come
+    out unit (or zero), det M is not finite there, nothing raises."""
+    torus = shapes.torus(2.0, 1.0)
+    X = torus.evaluate([[0.0, 0.3, 0.2], [0.5, 0.3, 0.2]])
+    g = FFD(torus, X).moved(layer=("u", 1), by=(0.0, 0.0, 0.2))
+    m = g.deform_normals(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]))
+    assert np.all(np.isfinite(m)) and np.linalg.norm(m[1]) == pytest.approx(1.0, abs=1e-14)
+    assert np.isfinite(g.jacobian_determinant()[1])
 
 
 def test_fold_warns_once_and_still_deforms():

@@ -551,25 +551,28 @@ class FFD:
         return out
 
     def _jacobians(self, points):
-        """``(inside, M)``: which points are in the lattice, and the
-        deformation's Jacobian ``J(u) J_ref(u)^-1`` (K, 3, 3) at those."""
-        _, params, inside = self._embedded(points)
+        """``(points, inside, J, J_ref)``: the points, which are in the
+        lattice, and at those the Jacobians (K, 3, 3) of the deformed and the
+        undeformed lattice; the deformation's is ``M = J J_ref^-1``."""
+        pts, params, inside = self._embedded(points)
         self._warn_fold()
         u = params[inside]
         J = self._lattice.jacobian(u)
         if self._box is not None:
             lo, hi = self._box
-            return inside, J / (hi - lo)[None, None, :]  # J_ref = diag(hi - lo)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return inside, J @ np.linalg.inv(self._ref.jacobian(u))
+            return pts, inside, J, np.broadcast_to(np.diag(hi - lo), J.shape)
+        return pts, inside, J, self._ref.jacobian(u)
 
     def jacobian_determinant(self, points=None) -> np.ndarray:
-        """``det`` of the deformation's Jacobian at the embedded points (N,):
-        the local ratio of volumes, ``det J(u) / det J_ref(u)``; 1 for the
-        undeformed lattice and for points outside; <= 0 where it folds."""
-        inside, M = self._jacobians(points)
+        """``det M`` at the embedded points (N,), ``M = J(u) J_ref(u)^-1`` the
+        deformation's Jacobian: the local ratio of volumes,
+        ``det J(u) / det J_ref(u)``; 1 for the undeformed lattice and for
+        points outside; <= 0 where it folds (inf or NaN where the undeformed
+        lattice itself degenerates, on a collapsed axis or pole)."""
+        _, inside, J, Jr = self._jacobians(points)
         out = np.ones(len(inside))
-        out[inside] = np.linalg.det(M)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[inside] = np.linalg.det(J) / np.linalg.det(Jr)
         return out
 
     def deform_normals(self, normals, points=None) -> np.ndarray:
@@ -577,23 +580,23 @@ class FFD:
         transpose of the deformation's Jacobian ``M = J(u) J_ref(u)^-1`` and
         normalised: exact, not recomputed from faces.
 
-        ``M^-T n`` is computed as the adjugate ``(b x c, c x a, a x b) n``
-        (``a, b, c`` the columns of ``M``) times the sign of ``det M``, so a
-        degenerate point (det M = 0) still gets a direction. Normals of points
-        outside the lattice are only normalised; zero normals stay zero."""
+        ``M^-T n = J^-T (J_ref^T n)``, and ``J^-T v`` is computed as the
+        adjugate ``v_0 (b x c) + v_1 (c x a) + v_2 (a x b)`` (``a, b, c`` the
+        columns of ``J``) times the sign of ``det J``: no matrix is inverted,
+        so a degenerate point (det J = 0) still gets a direction. Normals of
+        points outside the lattice are only normalised; zero normals stay zero."""
         n = as_float_array(normals, "normals")
-        pts = self._embedded(points)[0]
+        pts, inside, J, Jr = self._jacobians(points)
         if n.shape != pts.shape:
             raise ValueError(f"normals must have the points' shape {pts.shape}, got shape {n.shape}")
         if not np.isfinite(n).all():
             raise ValueError("normals must be finite")
-        inside, M = self._jacobians(points)
         out = np.array(n)
-        a, b, c = M[:, :, 0], M[:, :, 1], M[:, :, 2]
-        ni = n[inside]
-        m = ni[:, :1] * np.cross(b, c) + ni[:, 1:2] * np.cross(c, a) + ni[:, 2:] * np.cross(a, b)
-        det = np.einsum("ij,ij->i", a, np.cross(b, c))
-        m *= np.where(det < 0, -1.0, 1.0)[:, None]
+        v = np.einsum("aji,aj->ai", Jr, n[inside])  # J_ref^T n
+        a, b, c = J[:, :, 0], J[:, :, 1], J[:, :, 2]
+        m = v[:, :1] * np.cross(b, c) + v[:, 1:2] * np.cross(c, a) + v[:, 2:] * np.cross(a, b)
+        # the adjugate is det J times J^-T: its sign undone (J_ref^T n has none to undo)
+        m *= np.where(np.einsum("ij,ij->i", a, np.cross(b, c)) < 0, -1.0, 1.0)[:, None]
         out[inside] = m
         length = np.linalg.norm(out, axis=1)
         ok = length > 0
