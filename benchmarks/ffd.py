@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
+import statistics
 import subprocess
 import sys
 import time
@@ -40,9 +40,10 @@ sys.path.insert(0, HERE)
 
 import bsolid  # noqa: E402
 from bsolid import ffd, shapes  # noqa: E402
-from run import check, machine, median_time  # noqa: E402
+from run import check, machine  # noqa: E402
 
 BEGIN, END = "<!-- ffd -->", "<!-- /ffd -->"
+LOAD = (0.0, 0.0, 0.0)
 
 
 def vertices(n, seed=14):
@@ -91,16 +92,33 @@ def case_deform(n, shape=8, degree=3, padding=0.05, quick=False):
     if quick:
         return [], [("F1 deform", "splinepy FFD", err)]
     params = g.params
-    t = {
-        "bsolid pipeline": median_time(bsolid_pipeline),
-        "splinepy pipeline": median_time(splinepy_pipeline, repeat=3, min_time=0),
-        "splinepy deform": median_time(lambda: made.mesh, repeat=3, min_time=0),
-        "deform embedded": median_time(lambda: g.deform()),
-        "deform anew": median_time(lambda: g.deform(W)),
-        "kernel": median_time(lambda: g.lattice.evaluate(params)),
-        "embed": median_time(lambda: g._embed(W)),
+    fns = {
+        "bsolid pipeline": bsolid_pipeline,
+        "splinepy pipeline": splinepy_pipeline,
+        "splinepy deform": lambda: made.mesh,
+        "deform embedded": lambda: g.deform(),
+        "deform anew": lambda: g.deform(W),
+        "kernel": lambda: g.lattice.evaluate(params),
+        "embed": lambda: g._embed(W),
     }
-    return t, [("F1 deform", "splinepy FFD", err)]
+    return interleaved(fns, rounds=9, slow=("splinepy pipeline", "splinepy deform"), slow_rounds=3), [("F1 deform", "splinepy FFD", err)]
+
+
+def interleaved(fns, rounds, slow=(), slow_rounds=3):
+    """Medians of ``rounds`` rounds, each timing every function once in turn,
+    so that other work on the machine weighs on all of them alike (``slow``
+    ones only in the first ``slow_rounds``)."""
+    for f in fns.values():
+        f()  # warm up
+    times = {k: [] for k in fns}
+    for r in range(rounds):
+        for k, f in fns.items():
+            if k in slow and r >= slow_rounds:
+                continue
+            a = time.perf_counter()
+            f()
+            times[k].append(time.perf_counter() - a)
+    return {k: statistics.median(v) for k, v in times.items()}
 
 
 def case_torus(n, quick=False):
@@ -128,7 +146,10 @@ def section(t, torus, n, commit):
         f"Made by `python benchmarks/ffd.py` at commit `{commit}` on {machine()}; splinepy {_version('splinepy')}.",
         f"{n:.0e} vertices (a stretched ball's volume), an 8 x 8 x 8 cubic lattice, one control point and one layer moved;",
         "splinepy's FFD given the same lattice and padding, its vertices checked against bsolid's to 1e-12 of the",
-        "mesh's size before timing. Medians; 2 threads; ratio = time / bsolid's pipeline.",
+        "mesh's size before timing. Medians of 9 rounds (splinepy: 3), each round timing every row once in turn;",
+        "2 threads; ratio = time / bsolid's pipeline.",
+        f"Load average when the run began: {LOAD[0]:.1f} (1 min) on {os.cpu_count()} cores: other work shared the machine, so the",
+        "absolute times are high; the ratios are of runs in the same minutes.",
         "",
         "| case | implementation | time | ratio | note |",
         "|---|---|---:|---:|---|",
@@ -186,6 +207,8 @@ def main(argv=None):
             print(f"check {case} / {impl}: max difference {err:.2e}")
         print(f"F2: {torus['not converged']} of {torus['n']} not converged")
         return 0
+    global LOAD
+    LOAD = os.getloadavg()
     t, checks = case_deform(args.n)
     torus = case_torus(100_000)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
