@@ -14,6 +14,7 @@ Cases:
   deformation of the embedded vertices, and of vertices given anew
   (embedding plus evaluation); the scattered-evaluation kernel alone
   (``lattice.evaluate(params)``), which the deformation is measured against.
+  bsolid's rows again on 1 thread (a child process with RAYON_NUM_THREADS=1).
 - F2: embed 1e5 points in a torus lattice by inversion (``FFD(torus,
   points)``): time, and how many did not converge (none should: the points
   are inside). The core's inversion does not report its iteration count.
@@ -66,7 +67,7 @@ def bend(f):
     return f.moved(index=(2, 3, 3), by=(0.0, 0.0, 0.4)).moved(layer=("w", -1), by=(0.3, 0.0, 0.0))
 
 
-def case_deform(n, shape=8, degree=3, padding=0.05, quick=False):
+def case_deform(n, shape=8, degree=3, padding=0.05, quick=False, only_bsolid=False):
     import gustaf
     import splinepy
 
@@ -92,6 +93,9 @@ def case_deform(n, shape=8, degree=3, padding=0.05, quick=False):
     if quick:
         return [], [("F1 deform", "splinepy FFD", err)]
     params = g.params
+    if only_bsolid:
+        fns = {"bsolid pipeline": bsolid_pipeline, "deform embedded": lambda: g.deform(), "kernel": lambda: g.lattice.evaluate(params)}
+        return interleaved(fns, rounds=9), []
     fns = {
         "bsolid pipeline": bsolid_pipeline,
         "splinepy pipeline": splinepy_pipeline,
@@ -137,7 +141,18 @@ def case_torus(n, quick=False):
     return {"seconds": sec, "not converged": int((~f.inside).sum()), "max distance": float(dist.max()), "n": n}
 
 
-def section(t, torus, n, commit):
+def one_thread(n):
+    """bsolid's rows again in a child process with RAYON_NUM_THREADS=1."""
+    import json
+
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, __file__, "--bsolid-one-thread-json", "-n", str(n)], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def section(t, torus, n, commit, t1=None):
+    t1 = t1 or {}
+    one = lambda k: f"; 1 thread: {t1[k] * 1e3:.2f} ms" if k in t1 else ""  # noqa: E731
     r = lambda a, b: t[a] / t[b]  # noqa: E731
     lines = [
         BEGIN,
@@ -153,12 +168,12 @@ def section(t, torus, n, commit):
         "",
         "| case | implementation | time | ratio | note |",
         "|---|---|---:|---:|---|",
-        f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid (lattice, embedding, move, deformation) | {t['bsolid pipeline'] * 1e3:.2f} ms | 1.00 | `bend(FFD.around(V, 8, 3)).deform()` |",
+        f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid (lattice, embedding, move, deformation) | {t['bsolid pipeline'] * 1e3:.2f} ms | 1.00 | `bend(FFD.around(V, 8, 3)).deform()`{one('bsolid pipeline')} |",
         f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | splinepy FFD (the same) | {t['splinepy pipeline'] * 1e3:.2f} ms | {r('splinepy pipeline', 'bsolid pipeline'):.2f} | `FFD(mesh, spline, padding).mesh` |",
-        f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid `deform()` of the embedded vertices | {t['deform embedded'] * 1e3:.2f} ms | {r('deform embedded', 'bsolid pipeline'):.2f} | {t['deform embedded'] / t['kernel']:.2f} x the kernel |",
+        f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid `deform()` of the embedded vertices | {t['deform embedded'] * 1e3:.2f} ms | {r('deform embedded', 'bsolid pipeline'):.2f} | {t['deform embedded'] / t['kernel']:.2f} x the kernel{one('deform embedded')} |",
         f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | splinepy FFD `.mesh` of the embedded vertices | {t['splinepy deform'] * 1e3:.2f} ms | {r('splinepy deform', 'bsolid pipeline'):.2f} | {t['splinepy deform'] / t['deform embedded']:.1f} x bsolid's `deform()` |",
         f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid `deform(W)`: embedding + evaluation | {t['deform anew'] * 1e3:.2f} ms | {r('deform anew', 'bsolid pipeline'):.2f} | {t['deform anew'] / t['kernel']:.2f} x the kernel; the embedding alone {t['embed'] * 1e3:.2f} ms |",
-        f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid scattered-evaluation kernel `lattice.evaluate(params)` | {t['kernel'] * 1e3:.2f} ms | {r('kernel', 'bsolid pipeline'):.2f} | {t['kernel'] / n * 1e9:.1f} ns per vertex |",
+        f"| F1 deform {n:.0e} vertices, 8^3 cubic lattice | bsolid scattered-evaluation kernel `lattice.evaluate(params)` | {t['kernel'] * 1e3:.2f} ms | {r('kernel', 'bsolid pipeline'):.2f} | {t['kernel'] / n * 1e9:.1f} ns per vertex{one('kernel')} |",
         f"| F2 embed {torus['n']:.0e} points in a torus lattice by inversion | bsolid `FFD(torus, points)` | {torus['seconds'] * 1e3:.1f} ms | | {torus['not converged']} not converged; largest distance {torus['max distance']:.2g}; iterations not reported by the core |",
         "",
         "| target | measured in this run | met? |",
@@ -166,6 +181,9 @@ def section(t, torus, n, commit):
     ]
     x = r("splinepy pipeline", "bsolid pipeline")
     lines.append(f"| deform 1e6 vertices >= 10 x faster than splinepy's FFD | {x:.1f} x ({t['bsolid pipeline'] * 1e3:.1f} ms vs {t['splinepy pipeline'] * 1e3:.1f} ms) | {'yes' if x >= 10 else f'no, short by {10 / x:.2f} x'} |")
+    if "bsolid pipeline" in t1:
+        x1 = t["splinepy pipeline"] / t1["bsolid pipeline"]
+        lines.append(f"| the same, bsolid on 1 thread (splinepy runs on 1) | {x1:.1f} x ({t1['bsolid pipeline'] * 1e3:.1f} ms vs {t['splinepy pipeline'] * 1e3:.1f} ms) | {'yes' if x1 >= 10 else f'no, short by {10 / x1:.2f} x'} |")
     x = t["splinepy deform"] / t["deform embedded"]
     lines.append(f"| the same, the deformation of embedded vertices alone | {x:.1f} x ({t['deform embedded'] * 1e3:.1f} ms vs {t['splinepy deform'] * 1e3:.1f} ms) | {'yes' if x >= 10 else f'no, short by {10 / x:.2f} x'} |")
     y = t["deform anew"] / t["kernel"]
@@ -199,7 +217,13 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="small sizes: the correctness checks only, BENCHMARKS.md untouched")
     ap.add_argument("-n", type=int, default=1_000_000, help="vertices of F1 (default 1e6)")
+    ap.add_argument("--bsolid-one-thread-json", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.bsolid_one_thread_json:
+        import json
+
+        print(json.dumps(case_deform(args.n, only_bsolid=True)[0]))
+        return 0
     if args.quick:
         _, checks = case_deform(2000, quick=True)
         torus = case_torus(500)
@@ -211,8 +235,9 @@ def main(argv=None):
     LOAD = os.getloadavg()
     t, checks = case_deform(args.n)
     torus = case_torus(100_000)
+    t1 = one_thread(args.n)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
-    text = section(t, torus, args.n, commit)
+    text = section(t, torus, args.n, commit, t1)
     write_section(text)
     for case, impl, err in checks:
         print(f"check {case} / {impl}: max difference {err:.2e}")
