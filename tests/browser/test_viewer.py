@@ -183,3 +183,12 @@ await mod.default.render({{ model, el: document.getElementById("w") }});
     wait_ready(page)
     assert not_background(pixels(page)) > 1000
     assert page.problems == []
+
+
+def test_a_triangle_mesh_shows_with_the_splines(page, tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    ball = trimesh.creation.icosphere(3)
+    s = shapes.box((1.0, 1.0, 1.0), origin=(2.0, 0.0, 0.0))
+    _open_html(page, tmp_path, plot.Scene(boxed=False).add(ball, color="red").add(plot.Lattice(s)).add(s, color="0.8"))
+    assert reddish(pixels(page)) > 2000
+    assert page.problems == []

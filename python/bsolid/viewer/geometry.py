@@ -27,7 +27,7 @@ import struct
 import numpy as np
 
 from .. import _shell
-from ..mesh import HexMesh, QuadMesh
+from ..mesh import HexMesh, QuadMesh, TriangleMesh
 from ..splines import BSplineCurve, BSplineSolid, BSplineSurface
 
 __all__ = ["encode", "decode", "MAX_TRIANGLES", "CUT_POINTS", "scene_of"]
@@ -290,7 +290,7 @@ def _item(body, fields, item, st, opt, index):
         if opt.get("net") is None or opt.get("net"):
             lat = Lattice(item).styled(colors=("0.45",) * 3, point_color="red", linewidth=1.0, pointsize=18)
             parts += _lattice(body, lat)
-    elif isinstance(item, QuadMesh):
+    elif isinstance(item, (QuadMesh, TriangleMesh)):
         out["type"] = "trimesh" if item.cells.shape[1] == 3 else "quadmesh"
         tris = item.triangles()
         body.count(len(tris), "the mesh")
