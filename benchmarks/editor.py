@@ -1,5 +1,5 @@
-"""The editor, measured (issue 13; written to benchmarks/editor.md and
-spliced into BENCHMARKS.md under "## Editing"): the time from an edit
+"""The editor, measured (issue 13; spliced into BENCHMARKS.md under
+"## Editing", which benchmarks/run.py keeps): the time from an edit
 message leaving the page to the new geometry being drawn, median and 95th
 percentile over a scripted drag (real mouse events on the gizmo, 60 steps
 16 ms apart), for the paper's solids and a 20^3 cubic NURBS solid at its
@@ -126,8 +126,6 @@ def main():
         "| solid | net | messages sent | drawn | median | 95th percentile | server per edit (median) | one frame at full resolution (median) |",
         "|---|---|---|---|---|---|---|---|", *rows, "",
         "Targets (issue 13): under 30 ms median and under 100 ms at the 95th percentile.", ""])
-    with open(os.path.join(HERE, "editor.md"), "w") as f:
-        f.write(text)
     bench = os.path.join(ROOT, "BENCHMARKS.md")
     old = open(bench).read()
     new = (re.sub(r"## Editing\n.*?(?=\n## |\Z)", text.rstrip("\n") + "\n", old, flags=re.S) if "## Editing" in old

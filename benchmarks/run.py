@@ -493,16 +493,31 @@ def write_report(rows, one, bw, out_bytes, mem_grid, mem_1e7, commit):
     if os.path.exists(notes_path):
         with open(notes_path) as fh:
             lines.append(fh.read())
-    # the sections the other benchmarks wrote (benchmarks/viewer.py, editor.py), kept
-    for extra in ("viewer.md", "editor.md"):
-        extra_path = os.path.join(HERE, extra)
-        if os.path.exists(extra_path):
-            with open(extra_path) as fh:
-                lines.append(fh.read())
+    # the sections the other benchmarks wrote into BENCHMARKS.md (ffd.py,
+    # iga.py, viewer.py, editor.py) are kept as they are
+    lines += kept_sections(path)
     from bsolid._files import atomic_write
 
     atomic_write(path, "\n".join(lines).encode())
     print("\n".join(lines))
+
+
+#: Headings of the sections of BENCHMARKS.md that other scripts write.
+KEPT = ("## Free-form deformation", "## Isogeometric analysis", "## Interactive views", "## Editing")
+
+
+def kept_sections(path):
+    """The sections of the existing BENCHMARKS.md under a heading of KEPT."""
+    import re
+
+    if not os.path.exists(path):
+        return []
+    text = open(path).read()
+    out = []
+    for m in re.finditer(r"^## .*?(?=^## |\Z)", text, flags=re.S | re.M):
+        if m.group(0).startswith(KEPT):
+            out.append(m.group(0).rstrip("\n") + "\n")
+    return out
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
-"""The interactive viewer, measured (issue 12; written to benchmarks/viewer.md
-and spliced into BENCHMARKS.md under "## Interactive views"):
+"""The interactive viewer, measured (issue 12; spliced into BENCHMARKS.md under
+"## Interactive views", which benchmarks/run.py keeps):
 
 - the time from starting ``bsolid view FILE --no-browser`` to the first
   frame in headless Chromium, for the paper's solids (the browser already
@@ -164,8 +164,6 @@ def main():
             "median of 5):", "", "| scene | blob | size | gzip-compressed |", "|---|---|---|---|"]
     out += python_build()
     text = "\n".join(out) + "\n"
-    with open(os.path.join(HERE, "viewer.md"), "w") as f:
-        f.write(text)
     bench = os.path.join(ROOT, "BENCHMARKS.md")
     old = open(bench).read()
     if "## Interactive views" in old:
