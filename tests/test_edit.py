@@ -310,3 +310,40 @@ def test_the_editing_widget_applies_edits_and_calls_back():
     assert decode(w._data)[0]["edit"]["shape"] == list(shapes.torus().control_points.shape[:-1])
     with pytest.raises(TypeError, match="edits a BSplineSolid"):
         bsolid.widget(paper.curve_3d(), edit=True)
+
+
+def _lattice_and_mesh(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    from bsolid import ffd
+
+    ball = trimesh.creation.icosphere(2)
+    mesh_path = tmp_path / "ball.vtu"
+    ffd.write_mesh(mesh_path, bsolid.TriangleMesh(ball.vertices, ball.faces))
+    f = ffd.FFD.around(np.asarray(ball.vertices), shape=(4, 4, 4), degree=2, padding=0.1)
+    lat_path = tmp_path / "lattice.json"
+    ffd.save(lat_path, f)
+    return f, lat_path, mesh_path
+
+
+def test_an_embedded_mesh_follows_the_lattice_and_exports_deformed(tmp_path):
+    from bsolid import ffd
+
+    f, lat_path, mesh_path = _lattice_and_mesh(tmp_path)
+    ed = EditSession(lat_path, mesh=mesh_path)
+    assert ed.state(0)["mesh"] == "ball.vtu" and ed.name == "lattice"
+    assert np.max(np.abs(ed.deformed_mesh().points - f.points)) < 1e-12 * 2.4  # the undeformed lattice: identity
+    ed.apply({"seq": 1, "op": "move", "indices": [[3, 1, 2]], "by": [0.4, 0.0, 0.1]})
+    ed.apply({"seq": 2, "op": "insert_knot", "direction": "u", "value": 0.3})  # exact: the mesh does not move
+    want = f.moved(index=(3, 1, 2), by=(0.4, 0.0, 0.1)).deform()
+    assert np.max(np.abs(ed.deformed_mesh().points - want)) < 1e-12
+    m, _ = decode(ed.blob())
+    assert [i["type"] for i in m["items"]][-1] == "trimesh"
+    ed.apply({"seq": 3, "op": "export_mesh", "name": "ball-bent.vtu"})
+    out = ffd.read_mesh(tmp_path / "ball-bent.vtu")
+    assert np.max(np.abs(out.points - want)) < 1e-12 and np.array_equal(out.cells, ffd.read_mesh(mesh_path).cells)
+    for bad in ["ball-bent.vtu", "ball.vtu", "lattice.json", "../x.stl", "x.json", ".stl"]:
+        with pytest.raises(EditError):
+            ed.apply({"seq": 4, "op": "export_mesh", "name": bad})
+    assert sorted(os.listdir(tmp_path)) == ["ball-bent.vtu", "ball.vtu", "lattice.json"]
+    with pytest.raises(EditError, match="no mesh is embedded"):
+        EditSession(lat_path).apply({"seq": 1, "op": "export_mesh", "name": "x.stl"})

@@ -312,7 +312,7 @@ def _cmd_edit(args):
 
     host = server.check_host(args.host, args.allow_remote)
     try:
-        session = edit.EditSession(args.file, item=args.item)
+        session = edit.EditSession(args.file, item=args.item, mesh=args.mesh)
     except ValueError as exc:
         raise UsageError(_first_line(exc)) from None
     srv = server.EditServer(session, host=host, port=args.port, title=f"bsolid edit {os.path.basename(args.file)}")
@@ -598,6 +598,8 @@ def _parser():
                                     "when FILE changed on disk meanwhile; Save as writes a new file beside it. Ctrl-C stops it.")
     ed.add_argument("file", metavar="FILE", help="a bsolid JSON file")
     ed.add_argument("--item", metavar="NAME|INDEX", help="the solid to edit, by name or index (needed when FILE holds several)")
+    ed.add_argument("--mesh", metavar="MESH", help="a triangle mesh embedded in the solid (a lattice of bsolid lattice): it deforms live "
+                                                   "as the lattice is edited, and Export mesh writes it deformed")
     ed.add_argument("--port", type=int, default=0, help="the port to listen on (default: a free one)")
     ed.add_argument("--no-browser", action="store_true", help="print the URL only; do not open a browser")
     ed.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1; another needs --allow-remote)")

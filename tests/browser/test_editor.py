@@ -203,3 +203,47 @@ globalThis.bsolidView = await mod.default.render({{ model, el: document.getEleme
     _wait(page, lambda: w.spline is not s0, what="the edit in the kernel")
     assert w.spline.weights[2, 2, 2] == 3.0 and len(volumes) == 1
     assert page.problems == []
+
+
+def test_live_ffd_the_mesh_follows_a_dragged_lattice_point_and_exports(page, tmp_path):
+    """bsolid edit lattice.json --mesh ball.vtu (issue 14, requirement 7):
+    dragging a lattice point deforms the embedded mesh live; Export mesh
+    writes it deformed, equal to the FFD of the saved lattice."""
+    trimesh = pytest.importorskip("trimesh")
+    from bsolid import ffd
+
+    ball = trimesh.creation.icosphere(3)
+    mesh_path = tmp_path / "ball.vtu"
+    ffd.write_mesh(mesh_path, bsolid.TriangleMesh(ball.vertices, ball.faces))
+    lat_path = tmp_path / "lattice.json"
+    ffd.save(lat_path, ffd.FFD.around(np.asarray(ball.vertices), shape=(4, 4, 4), degree=2, padding=0.1))
+    with serving(EditSession(lat_path, mesh=mesh_path)) as (srv, url):
+        page.goto(url)
+        wait_ready(page)
+        assert page.locator("[data-testid='export-mesh']").is_visible()
+        page.evaluate("bsolidView.selectIndices([[3, 3, 3]])")
+        page.wait_for_timeout(300)
+        img0 = pixels(page)
+        seq0 = _seq(page)
+        pos = page.evaluate("bsolidView.gizmoScreenPosition()")
+        page.mouse.move(pos["x"], pos["y"])
+        page.mouse.down()
+        for k in range(1, 11):
+            page.mouse.move(pos["x"] + 8 * k, pos["y"] - 6 * k)
+            page.wait_for_timeout(30)
+        page.mouse.up()
+        _wait_seq_above(page, seq0)
+        page.wait_for_timeout(500)
+        _shot(page, "editor-ffd")
+        assert np.mean(np.abs(pixels(page) - img0)) > 0.002, "the mesh and lattice did not move"
+        page.locator("[data-testid='export-mesh']").click()
+        page.locator("[data-testid='export-mesh-name']").fill("ball-bent.vtu")
+        page.locator("[data-testid='export-mesh-ok']").click()
+        _wait(page, lambda: (tmp_path / "ball-bent.vtu").exists(), what="the exported mesh")
+        page.locator("[data-testid='save']").click()
+        _wait(page, lambda: not srv.session.dirty, what="the saved lattice")
+        assert page.problems == []
+    bent = ffd.read_mesh(tmp_path / "ball-bent.vtu")
+    want = ffd.load(lat_path, np.asarray(ball.vertices)).deform()
+    assert np.max(np.abs(bent.points - want)) < 1e-12
+    assert np.max(np.abs(bent.points - ball.vertices)) > 1e-3

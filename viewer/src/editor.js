@@ -158,6 +158,26 @@ export class Editor {
     this.dirtyMark.textContent = dirty ? '\u25cf' : '';
     this.panel.dataset.dirty = dirty ? '1' : '0';
     if (this.options.title) this.doc.title = dirty ? `* ${this.baseTitle}` : this.baseTitle;
+    this.exportButton.hidden = !this.state.mesh;
+  }
+
+  #askExportName() {
+    this.exportRow.hidden = false;
+    if (!this.exportName.value) {
+      const mesh = String(this.state.mesh || 'mesh.stl');
+      const dot = mesh.lastIndexOf('.');
+      this.exportName.value = dot > 0 ? `${mesh.slice(0, dot)}-deformed${mesh.slice(dot)}` : `${mesh}-deformed.stl`;
+    }
+    this.exportName.focus();
+    this.exportName.select();
+  }
+
+  #exportMesh() {
+    const name = this.exportName.value.trim();
+    if (!name || this.drag) return;
+    this.status.textContent = '';
+    this.send('export_mesh', { name });
+    this.exportRow.hidden = true;
   }
 
   onError(msg) {
@@ -511,6 +531,23 @@ export class Editor {
       button('save-as-ok', 'OK', () => this.#saveAs()),
       button('save-as-cancel', 'Cancel', () => { this.saveAsRow.hidden = true; }),
     ]);
+    // Free-form deformation (bsolid edit LATTICE --mesh MESH): the embedded
+    // mesh follows the lattice; Export mesh writes it deformed, beside it.
+    this.exportName = text('export-mesh-name', 'the deformed mesh\'s file name (name.stl, .obj, ...)', {
+      inputMode: 'text',
+      onkeydown: (e) => {
+        if (e.key === 'Enter') { e.preventDefault(); this.#exportMesh(); }
+        if (e.key === 'Escape') { e.preventDefault(); this.exportRow.hidden = true; }
+      },
+    });
+    this.exportName.style.width = '9em';
+    this.exportButton = button('export-mesh', 'Export mesh\u2026', () => this.#askExportName(), 'write the deformed mesh to a new file beside the lattice');
+    this.exportButton.hidden = true;
+    this.exportRow = h(doc, 'div', { class: 'bsv-er', hidden: true }, [
+      this.exportName,
+      button('export-mesh-ok', 'OK', () => this.#exportMesh()),
+      button('export-mesh-cancel', 'Cancel', () => { this.exportRow.hidden = true; }),
+    ]);
     this.status = h(doc, 'div', { class: 'bsv-status', testid: 'edit-status' });
 
     const row = (label, children) => h(doc, 'div', { class: 'bsv-er' }, [
@@ -531,6 +568,8 @@ export class Editor {
       row(null, [h(doc, 'span', { class: 'bsv-lab' }), elevate]),
       row(null, [this.undoButton, this.redoButton, save, saveAs]),
       this.saveAsRow,
+      row(null, [this.exportButton]),
+      this.exportRow,
       this.status,
     ]);
     this.view.overlay.root.appendChild(this.panel);

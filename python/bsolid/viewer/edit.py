@@ -40,7 +40,7 @@ MAX_MESSAGE_BYTES = 16 << 20
 #: session stays bounded.
 MAX_UNDO = 500
 #: The operations of docs/edit-protocol.md.
-OPS = ("hello", "move", "set", "weight", "insert_knot", "elevate_degree", "undo", "redo", "save", "save_as")
+OPS = ("hello", "move", "set", "weight", "insert_knot", "elevate_degree", "undo", "redo", "save", "save_as", "export_mesh")
 _DIRS = ("u", "v", "w")
 
 
@@ -77,10 +77,15 @@ class EditSession:
         A bsolid JSON file, or a solid.
     item : str or int, optional
         Which solid of the file (its name or index); needed when it holds
-        several solids.
+        several solids (a lattice file of ``bsolid lattice`` edits its
+        ``"lattice"``).
+    mesh : str or os.PathLike, optional
+        A triangle mesh (any format of :func:`bsolid.ffd.read_mesh`) embedded
+        in the solid as in a free-form deformation: it follows every edit,
+        and ``export_mesh`` writes it deformed.
     """
 
-    def __init__(self, source, item=None):
+    def __init__(self, source, item=None, mesh=None):
         from .. import io
 
         self.path = None
@@ -100,12 +105,27 @@ class EditSession:
                 if hits[0] not in solids:
                     raise ValueError(f"item {item!r} of {source} is not a solid: the editor edits solids")
                 self.index = hits[0]
+            elif any(e.name == "lattice" and isinstance(e.spline, BSplineSolid) for e in self.model):
+                self.index = next(k for k, e in enumerate(self.model) if e.name == "lattice")
             elif len(solids) != 1:
                 raise ValueError(f"{source} holds {len(solids)} solids: choose one with --item NAME"
                                  if solids else f"{source} holds no solid: the editor edits solids")
             else:
                 self.index = solids[0]
             self.spline = self.model[self.index].spline
+        self.mesh_path = self.mesh = self._params = self._inside = None
+        self.last_written = None
+        if mesh is not None:
+            from .. import ffd
+
+            if self.path is None:
+                raise ValueError("an embedded mesh needs the editor of a lattice file")
+            self.mesh_path = os.path.realpath(os.fspath(mesh))
+            self.mesh = ffd.read_mesh(self.mesh_path)
+            f = ffd.load(self.path, self.mesh.points)
+            # the embedding of the undeformed lattice; edits (refinement
+            # included) keep the parametrisation, so the parameters stay valid
+            self._params, self._inside = f.params, f.inside
         self.undo_steps, self.redo_steps = [], []
         self.dirty = False
         self._drag = None  # the solid at the start of a drag
@@ -140,7 +160,21 @@ class EditSession:
     def state(self, seq):
         """The state message of docs/edit-protocol.md."""
         return {"type": "state", "seq": seq, "dirty": self.dirty, "can_undo": bool(self.undo_steps), "can_redo": bool(self.redo_steps),
-                "file": None if self.path is None else os.path.basename(self.path), "warning": self.warning, "folded": len(self.folded)}
+                "file": None if self.path is None else os.path.basename(self.path), "warning": self.warning, "folded": len(self.folded),
+                "mesh": None if self.mesh_path is None else os.path.basename(self.mesh_path)}
+
+    def deformed_mesh(self):
+        """The embedded mesh deformed by the solid as it is now (points
+        outside the lattice stay where they are), a TriangleMesh; None
+        without a mesh."""
+        if self.mesh is None:
+            return None
+        from ..mesh import TriangleMesh
+
+        pts = np.array(self.mesh.points, dtype=float)
+        if np.any(self._inside):
+            pts[self._inside] = self.spline.evaluate(self._params[self._inside])
+        return TriangleMesh(pts, self.mesh.cells)
 
     # ----- messages ----------------------------------------------------------
     def apply(self, msg):
@@ -295,6 +329,7 @@ class EditSession:
         self._write(self.path)
         self.signature = _signature(self.path)
         self.dirty = False
+        self.last_written = os.path.basename(self.path)
 
     def _op_save_as(self, msg):
         self._end_drag()
@@ -312,6 +347,28 @@ class EditSession:
         self.path = target
         self.signature = _signature(target)
         self.dirty = False
+        self.last_written = name
+
+    def _op_export_mesh(self, msg):
+        from .. import ffd
+
+        self._end_drag()
+        if self.mesh is None:
+            raise EditError("no mesh is embedded: start the editor with --mesh MESH")
+        name = msg.get("name")
+        exts = tuple(ffd.MESH_FORMATS)
+        if not (isinstance(name, str) and os.path.basename(name) == name and not name.startswith(".") and "\0" not in name
+                and "\\" not in name and os.path.splitext(name)[1].lower() in exts and len(os.path.splitext(name)[0]) > 0):
+            raise EditError(f"name must be a plain file name ending in {', '.join(exts)} (it is written beside "
+                            f"{os.path.basename(self.path)}), got {name!r}"[:300])
+        target = os.path.join(os.path.dirname(self.path), name)
+        if os.path.lexists(target) or os.path.realpath(target) in (self.path, self.mesh_path):
+            raise EditError(f"{name} exists: Export mesh writes only a new file")
+        try:
+            ffd.write_mesh(target, self.deformed_mesh())
+        except ModuleNotFoundError as exc:
+            raise EditError(str(exc)) from None
+        self.last_written = name
 
     def _write(self, path, new=False):
         from .._files import atomic_write
@@ -330,8 +387,11 @@ class EditSession:
         from .. import plot
         from .geometry import Folded, encode
 
-        scene = plot.Scene(view_point=view_point).add(plot.Lattice(self.spline), name="lattice")
-        scene = scene.add(self.spline, name=self.name or "solid", opacity=0.6)
+        scene = plot.Scene(view_point=view_point).add(plot.Lattice(self.spline), name="control net")
+        # a lattice around an embedded mesh is a frame: nearly clear, so the mesh shows
+        scene = scene.add(self.spline, name=self.name or "solid", opacity=0.6 if self.mesh is None else 0.12)
         if self.folded:
             scene = scene.add(Folded(self.spline, self.folded), name="folded cells", opacity=0.3)
+        if self.mesh is not None:
+            scene = scene.add(self.deformed_mesh(), name=os.path.basename(self.mesh_path), color=(0.36841, 0.50677, 0.70979))
         return encode(scene, compress=compress, edit=1)

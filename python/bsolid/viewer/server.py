@@ -328,8 +328,8 @@ class EditServer(ViewServer):
                 if blob is not None:
                     await sock.send_bytes(struct.pack("<I", state["seq"] & 0xFFFFFFFF) + blob)
                 await sock.send_str(json.dumps(state))
-                if data.get("op") in ("save", "save_as"):
-                    await sock.send_str(json.dumps({"type": "saved", "seq": state["seq"], "file": state["file"]}))
+                if data.get("op") in ("save", "save_as", "export_mesh"):
+                    await sock.send_str(json.dumps({"type": "saved", "seq": state["seq"], "file": self.session.last_written}))
         finally:
             task.cancel()
 
@@ -342,7 +342,7 @@ class EditServer(ViewServer):
         state = self.session.apply(data)
         self.applied += 1
         op = data.get("op")
-        blob = None if op in ("save", "save_as") else self.session.blob()
+        blob = None if op in ("save", "save_as", "export_mesh") else self.session.blob()
         self.timings.append(time.perf_counter() - t0)
         del self.timings[:-1000]
         return state, blob
