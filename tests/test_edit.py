@@ -186,7 +186,24 @@ def test_a_save_killed_midway_leaves_the_old_file_and_no_temporary_file(model, t
 
 
 def _run(coro):
-    return asyncio.run(coro)
+    """Run a coroutine on its own loop in a thread: the browser tests'
+    Playwright keeps a loop running in the main thread for the session."""
+    import threading
+
+    out = {}
+
+    def main():
+        try:
+            out["value"] = asyncio.run(coro)
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the test's thread
+            out["error"] = exc
+
+    t = threading.Thread(target=main)
+    t.start()
+    t.join()
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
 
 
 async def _with_server(session, body):
