@@ -22,7 +22,7 @@ import numpy as np
 from . import _core
 from ._convert import as_bool, as_float_array, as_int, knots_per_direction, per_direction
 
-__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "Inversion", "Quadrature"]
+__all__ = ["BSplineCurve", "BSplineSurface", "BSplineSolid", "basis", "BasisFunctions", "Inversion", "Quadrature"]
 
 _NAMES = "uvw"
 
@@ -49,6 +49,16 @@ class Quadrature(NamedTuple):
     points: np.ndarray
     #: ``w_gauss |det J|`` per node, shape (N,).
     weights: np.ndarray
+
+
+class BasisFunctions(NamedTuple):
+    """What :meth:`BSplineSolid.basis_functions` (and the curve's and the
+    surface's) returns: the non-zero basis functions at each point."""
+
+    #: Flat indices of the control points, int64, shape (..., nb).
+    indices: np.ndarray
+    #: The functions' values, (..., nb), or with derivatives (..., k, nb).
+    values: np.ndarray
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -274,6 +284,68 @@ class _TensorProduct:
         """
         p, lead = self._params(params)
         return self._s.jacobian(p).reshape(*lead, self.dim, self._NDIR)
+
+    def basis_functions(self, params, deriv=0) -> "BasisFunctions":
+        """The non-zero basis functions at the given parameters, with the
+        indices of the control points they belong to (the spline's own basis,
+        as isogeometric analysis uses it: ``bsolid.iga``).
+
+        At each point, ``prod(degree + 1)`` functions are non-zero: the tensor
+        products of the ``degree + 1`` B-splines of the span in each direction
+        (Piegl & Tiller A2.3), in C order (``u`` slowest). For a rational
+        spline they are the rational functions
+
+        .. math:: R_A = \\frac{w_A N_A}{\\sum_B w_B N_B},
+
+        whose derivatives follow from the Leibniz rule of ``w_A N_A = R_A W``
+        (Piegl & Tiller eq. 4.8, in each direction). So
+        ``(values * control_points.reshape(-1, dim)[indices].T).sum(-1)``
+        is the point, and with derivatives the derivative: the same numbers
+        as :meth:`evaluate` and :meth:`derivative` to rounding. At an
+        interior knot the span to the right applies (as for
+        :meth:`derivative`).
+
+        Parameters
+        ----------
+        params : array_like, shape (..., ndir)
+            As for :meth:`evaluate`.
+        deriv : int, default 0
+            The highest total order of derivatives.
+
+        Returns
+        -------
+        BasisFunctions
+            ``indices`` int64 of shape ``(..., nb)``: flat (C order) indices
+            into the control net, ``control_points.reshape(-1, dim)``; for a
+            closed direction those of the user's control points (wrapped).
+            ``values`` of shape ``(..., nb)`` for ``deriv=0``, else
+            ``(..., k, nb)`` with the ``k`` derivative orders of total order
+            up to ``deriv`` in the order of
+            :func:`bsolid.iga.derivative_orders` (for a solid and ``deriv=1``:
+            the value, d/du, d/dv, d/dw).
+
+        Raises
+        ------
+        ValueError
+            A parameter outside the domain or not finite, a negative ``deriv``.
+
+        Examples
+        --------
+        >>> import numpy as np, bsolid
+        >>> c = bsolid.BSplineCurve([[0, 0], [1, 2], [2, 0]], degree=2)
+        >>> idx, val = c.basis_functions([0.5])
+        >>> idx.tolist(), val.tolist()
+        ([[0, 1, 2]], [[0.25, 0.5, 0.25]])
+        >>> bool(np.allclose(val @ c.control_points[idx[0]], c([0.5])))
+        True
+        """
+        p, lead = self._params(params)
+        k = as_int(deriv, "deriv")
+        idx, val, _ = self._s.basis_functions(p, k)
+        nb = idx.shape[-1]
+        if k == 0:
+            return BasisFunctions(idx.reshape(*lead, nb), val.reshape(*lead, nb))
+        return BasisFunctions(idx.reshape(*lead, nb), val.reshape(*lead, val.shape[1], nb))
 
     def evaluate_grid(self, *grids, deriv=None, out=None) -> np.ndarray:
         """Points (or one mixed derivative) on the tensor grid of 1-D parameter arrays.

@@ -21,6 +21,7 @@
 pub mod analysis;
 pub mod basis;
 pub mod error;
+pub mod iga;
 pub mod knots;
 pub mod limits;
 pub mod mesh;

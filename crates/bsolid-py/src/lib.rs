@@ -15,7 +15,7 @@ use numpy::{
 };
 use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 use std::mem::MaybeUninit;
 
 #[global_allocator]
@@ -574,6 +574,86 @@ impl PyTensorSpline {
         let shape: Vec<usize> = m.samples.iter().map(Vec::len).collect();
         d.set_item("node_to_point", indices(py, &m.mesh.node_to_point, shape)?)?;
         d.set_item("samples", m.samples)?;
+        Ok(d)
+    }
+    /// `(indices (N, nb), values (N, orders, nb), orders)`: the non-zero
+    /// basis functions at `params` (N, ndir) and their derivatives of total
+    /// order up to `deriv` (`bsolid_core::iga`).
+    #[allow(clippy::type_complexity)]
+    fn basis_functions<'py>(
+        &self,
+        py: Python<'py>,
+        params: PyReadonlyArrayDyn<'py, f64>,
+        deriv: i64,
+    ) -> PyResult<(
+        Bound<'py, PyArrayDyn<i64>>,
+        Bound<'py, PyArrayDyn<f64>>,
+        Vec<[usize; 3]>,
+    )> {
+        let n = params.shape().first().copied().unwrap_or(0);
+        let p = slice(&params, "params")?;
+        let b = py
+            .detach(|| self.inner.basis_functions(p, deriv))
+            .map_err(value_error)?;
+        let no = b.orders.len();
+        Ok((
+            indices(py, &b.indices, vec![n, b.per_point])?,
+            to_array(py, b.values, vec![n, no, b.per_point])?,
+            b.orders,
+        ))
+    }
+
+    /// The Bézier extraction as a dict of arrays (`bsolid_core::iga::Extraction`).
+    fn bezier_extraction<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let e = py
+            .detach(|| self.inner.bezier_extraction())
+            .map_err(value_error)?;
+        let d = PyDict::new(py);
+        let (nel, per) = (e.elements(), e.per_element());
+        let ops = PyList::empty(py);
+        for (k, op) in e.operators.iter().enumerate() {
+            let p1 = e.degree[k] + 1;
+            ops.append(to_array(py, op.clone(), vec![e.spans[k].len(), p1, p1])?)?;
+        }
+        d.set_item("operators", ops)?;
+        d.set_item("degree", e.degree.clone())?;
+        d.set_item("spans", e.spans.clone())?;
+        d.set_item("bounds", e.bounds.clone())?;
+        d.set_item("ien", indices(py, &e.ien, vec![nel, per])?)?;
+        d.set_item("points", to_array(py, e.points, vec![nel, per, e.dim])?)?;
+        match e.weights {
+            Some(w) => d.set_item("weights", to_array(py, w, vec![nel, per])?)?,
+            None => d.set_item("weights", py.None())?,
+        }
+        Ok(d)
+    }
+
+    /// Gauss rules per Bézier element as a dict of arrays
+    /// (`bsolid_core::iga::ElementQuadrature`).
+    fn element_quadrature<'py>(
+        &self,
+        py: Python<'py>,
+        nq: Vec<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let q = py
+            .detach(|| self.inner.element_quadrature(&nq))
+            .map_err(value_error)?;
+        let (nd, dim) = (self.inner.ndir(), self.inner.dim());
+        let nqt: usize = nq.iter().product();
+        let nel = q.weights.len() / nqt.max(1);
+        let d = PyDict::new(py);
+        d.set_item(
+            "reference_points",
+            to_array(py, q.reference_points, vec![nqt, nd])?,
+        )?;
+        d.set_item(
+            "reference_weights",
+            to_array(py, q.reference_weights, vec![nqt])?,
+        )?;
+        d.set_item("params", to_array(py, q.params, vec![nel, nqt, nd])?)?;
+        d.set_item("points", to_array(py, q.points, vec![nel, nqt, dim])?)?;
+        d.set_item("det", to_array(py, q.det, vec![nel, nqt])?)?;
+        d.set_item("weights", to_array(py, q.weights, vec![nel, nqt])?)?;
         Ok(d)
     }
     fn boundary(&self) -> PyResult<Vec<Self>> {

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 
 impl TensorSpline {
     /// Checks a flat array of parameter rows (`ndir` values each).
-    pub(super) fn check_params(&self, params: &[f64]) -> Result<()> {
+    pub(crate) fn check_params(&self, params: &[f64]) -> Result<()> {
         let nd = self.ndir;
         if !params.len().is_multiple_of(nd) {
             return Err(Error::ValuesPerPoint {
