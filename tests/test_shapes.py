@@ -49,9 +49,9 @@ def test_sphere_surface_sits_at_the_radius():
     g = _grid(s, 41)
     np.testing.assert_allclose(np.linalg.norm(g[-1], axis=-1), 1.5, rtol=0, atol=4 * 1.5 * ULP)
     np.testing.assert_allclose(np.linalg.norm(g[0], axis=-1), 0.25, rtol=0, atol=4 * 0.25 * ULP)
-    # poles
-    np.testing.assert_allclose(s(1.0, 0.0, 0.3), [0, 0, -1.5], rtol=0, atol=2 * 1.5 * ULP)
-    np.testing.assert_allclose(s(1.0, 1.0, 0.3), [0, 0, 1.5], rtol=0, atol=2 * 1.5 * ULP)
+    # poles: v runs from the north pole to the south pole (right-handed)
+    np.testing.assert_allclose(s(1.0, 0.0, 0.3), [0, 0, 1.5], rtol=0, atol=2 * 1.5 * ULP)
+    np.testing.assert_allclose(s(1.0, 1.0, 0.3), [0, 0, -1.5], rtol=0, atol=2 * 1.5 * ULP)
 
 
 # ----- volumes, centroids, integrals against closed forms ------------------
@@ -159,6 +159,56 @@ def test_validity_reports():
     assert "NOT valid" in str(folded) and "folded cell" in str(folded)
     np.testing.assert_array_less(folded.folded[0].min_det, 0)
     assert bsolid.BSplineSolid(pts, degree=2).is_valid() is False
+
+
+RIGHT_HANDED = {
+    "box": lambda: shapes.box(),
+    "cylinder": lambda: shapes.cylinder(),
+    "hollow cylinder": lambda: shapes.cylinder(2.0, inner_radius=1.0),
+    "cylinder sector": lambda: shapes.cylinder(angle=2.0),
+    "ball": lambda: shapes.sphere(),
+    "shell": lambda: shapes.sphere(1.0, inner_radius=0.5),
+    "torus": lambda: shapes.torus(),
+    "hollow torus": lambda: shapes.torus(2.0, 1.0, inner_tube_radius=0.5),
+    "torus sector": lambda: shapes.torus(angle=3.0),
+    "helix": lambda: shapes.helix(tolerance=1e-3),
+    "hollow helix": lambda: shapes.helix(tube_radius=0.5, inner_tube_radius=0.2, tolerance=1e-3),
+}
+
+
+@pytest.mark.parametrize("name", RIGHT_HANDED)
+def test_every_shape_is_right_handed(name):
+    """det J > 0 inside every cell (IGA codes expect it); torus, sphere and
+    helix were left-handed before their v was turned round."""
+    s = RIGHT_HANDED[name]()
+    rep = s.validity_report()
+    assert rep.status == "valid" and rep.right_handed and rep.orientation == 1 and rep.min_det > 0
+    assert str(rep).startswith("valid:")
+
+
+def test_turned_shapes_keep_their_geometry():
+    """Turning v round moved no point off its shape: the torus's points lie in
+    its tube, the ball's in the ball, and v = 0 is still the outer equator
+    (torus) or now the north pole (ball)."""
+    rng = np.random.default_rng(3)
+    x = shapes.torus().evaluate(rng.random((500, 3)))
+    assert ((np.hypot(x[:, 0], x[:, 1]) - 2) ** 2 + x[:, 2] ** 2 <= 1 + 1e-12).all()
+    np.testing.assert_allclose(shapes.torus()(1.0, 0.0, 0.0), [3.0, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(shapes.torus()(1.0, 0.25, 0.0), [2.0, 0.0, -1.0], atol=1e-15)
+    np.testing.assert_allclose(shapes.sphere()(1.0, 0.0, 0.3)[2], 1.0, atol=1e-15)
+    assert (np.linalg.norm(shapes.sphere().evaluate(rng.random((500, 3))), axis=-1) <= 1 + 1e-12).all()
+    np.testing.assert_allclose(shapes.torus().volume(), 2 * np.pi**2 * 2, rtol=1e-13)
+
+
+def test_left_handed_is_reported_apart_from_valid_and_folded():
+    rep = shapes.box().reverse(u=True).validity_report()
+    assert rep.valid and rep.status == "left-handed" and not rep.right_handed and rep.orientation == -1
+    assert str(rep).startswith("valid but left-handed (det J < 0; reverse(u=True) makes it right-handed):")
+    g = np.linspace(0, 1, 3)
+    pts = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1)
+    pts[1, :, :, 0] = 1.5
+    folded = bsolid.BSplineSolid(pts, degree=2).validity_report()
+    assert folded.status == "folded" and str(folded).startswith("NOT valid (folded):")
 
 
 def test_jacobian_determinant_of_the_box():

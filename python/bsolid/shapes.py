@@ -79,14 +79,15 @@ def torus(radius=2.0, tube_radius=1.0, *, inner_tube_radius=0.0, angle=2 * math.
     """A full torus about the z axis: the disk of ``tube_radius`` at distance
     ``radius`` from the axis, turned about it (a hollow tube with
     ``inner_tube_radius > 0``), the paper's Fig. 8. u is radial in the tube,
-    v around the tube (closed), w around the z axis (closed for a full turn)."""
+    v around the tube (closed, from the outer equator downwards), w around the
+    z axis (closed for a full turn)."""
     s = _core.shape_torus(_num(radius, "radius"), _num(tube_radius, "tube_radius"), _num(inner_tube_radius, "inner_tube_radius"), _num(angle, "angle"))
     return _placed(_wrap(s), center)
 
 
 def sphere(radius=1.0, *, inner_radius=0.0, center=None) -> BSplineSolid:
     """A full ball (a spherical shell with ``inner_radius > 0``). u is radial,
-    v polar from the south to the north pole, w azimuthal (closed). The poles
+    v polar from the north to the south pole, w azimuthal (closed). The poles
     and, for a ball, the centre are collapsed faces."""
     return _placed(_wrap(_core.shape_sphere(_num(radius, "radius"), _num(inner_radius, "inner_radius"))), center)
 

@@ -300,7 +300,9 @@ impl TensorSpline {
         let hi = cells
             .iter()
             .fold(f64::NEG_INFINITY, |m, c| m.max(c.max_interior));
-        let orientation: i8 = if hi.abs() >= lo.abs() { 1 } else { -1 };
+        // the sign of the larger magnitude; with one sign throughout, that
+        // sign (`hi.abs() >= lo.abs()` called a constant det J = -1 positive)
+        let orientation: i8 = if lo + hi >= 0.0 { 1 } else { -1 };
         let size = self.net_size();
         let eps = DET_RELATIVE_TOL * size * size * size;
         let folded: Vec<usize> = (0..cells.len())
@@ -1143,6 +1145,22 @@ pub struct Validity {
     pub cells: Vec<CellJacobian>,
 }
 
+impl Validity {
+    /// The classification a report states: `"folded"` when a cell is folded
+    /// (not valid), `"left-handed"` when no cell is folded but `det J < 0`
+    /// (a valid solid, negatively oriented: IGA codes expect `det J > 0`;
+    /// reversing one direction makes it right-handed), else `"valid"`.
+    pub fn status(&self) -> &'static str {
+        if !self.valid {
+            "folded"
+        } else if self.orientation < 0 {
+            "left-handed"
+        } else {
+            "valid"
+        }
+    }
+}
+
 /// `det J` statistics of one knot-span cell.
 #[derive(Debug, Clone)]
 pub struct CellJacobian {
@@ -1176,20 +1194,26 @@ mod tests {
     use super::*;
 
     /// The defaults and the validity classification live here, not in
-    /// Python: a torus (a collapsed centre circle, negative orientation) is
-    /// valid with degenerate cells; a box is valid without; the defaults
-    /// follow the degree, the weights and the net's size.
+    /// Python: a torus (a collapsed centre circle, right-handed) is valid
+    /// with degenerate cells; a box is valid without, and reversed it is
+    /// left-handed; the defaults follow the degree, the weights and the
+    /// net's size.
     #[test]
     fn validity_and_defaults_are_the_cores() {
         let t = crate::shapes::torus(3.0, 1.0, 0.0, std::f64::consts::TAU).unwrap();
         let v = t.validity(4).unwrap();
         assert!(v.valid && v.folded.is_empty(), "{v:?}");
-        assert_eq!(v.orientation, -1);
+        assert_eq!((v.orientation, v.status()), (1, "valid"));
         assert_eq!(v.degenerate.len(), v.cells.len());
-        assert!(v.max_det < 0.0 && v.min_det <= v.max_det);
+        assert!(v.min_det > 0.0 && v.min_det <= v.max_det);
         let b = crate::shapes::make_box([0.0; 3], [2.0, 5.0, 1.0]).unwrap();
         let v = b.validity(2).unwrap();
         assert!(v.valid && v.degenerate.is_empty() && v.orientation == 1);
+        let r = b.reverse(0).unwrap().validity(2).unwrap();
+        assert_eq!(
+            (r.valid, r.orientation, r.status()),
+            (true, -1, "left-handed")
+        );
         assert_eq!(b.default_invert_tol(), 5.0 * INVERT_RELATIVE_TOL);
         let [p, q, r] = [0, 1, 2].map(|d| t.dirs[d].degree);
         assert_eq!(

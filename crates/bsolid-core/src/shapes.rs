@@ -246,7 +246,8 @@ fn tube_radii(radius: f64, tube_radius: f64, inner_tube_radius: f64) -> Result<(
 /// A torus about the z axis with tube centre radius `major` and tube radius
 /// `minor` (a hollow tube when `inner_minor > 0`), swept by `angle`.
 /// u radial in the tube (degree 1), v around the tube (closed circle, from the
-/// outer equator upwards), w around the z axis (the arc).
+/// outer equator downwards), w around the z axis (the arc): right-handed,
+/// `det J > 0` (with v upwards it was left-handed).
 ///
 /// # Errors
 /// `0 <= inner_minor < minor < major` broken, or a bad angle.
@@ -258,7 +259,7 @@ pub fn torus(major: f64, minor: f64, inner_minor: f64, angle: f64) -> Result<Ten
     turned_meridian(
         [inner_minor, minor],
         &tube,
-        |rho, a| (major + rho * a[0], rho * a[1]),
+        |rho, a| (major + rho * a[0], -rho * a[1]),
         &turn,
     )
 }
@@ -296,8 +297,9 @@ fn turned_meridian(
 }
 
 /// A solid ball of `radius` centred at the origin (a spherical shell when
-/// `inner_radius > 0`). u radial (degree 1), v polar from the south pole to the
-/// north pole (a half circle), w azimuthal (closed circle).
+/// `inner_radius > 0`). u radial (degree 1), v polar from the north pole to the
+/// south pole (a half circle), w azimuthal (closed circle): right-handed,
+/// `det J > 0` (from south to north it was left-handed).
 ///
 /// # Errors
 /// `0 <= inner_radius < radius` broken.
@@ -313,11 +315,11 @@ pub fn sphere(radius: f64, inner_radius: f64) -> Result<TensorSpline> {
     }
     let half = unit_arc(PI)?;
     let turn = unit_arc(TAU)?;
-    // the half circle rotated to run from (0, -1) to (0, 1) through (1, 0)
+    // the half circle turned to run from (0, 1) to (0, -1) through (1, 0)
     turned_meridian(
         [inner_radius, radius],
         &half,
-        |rho, a| (rho * a[1], -rho * a[0]),
+        |rho, a| (rho * a[1], rho * a[0]),
         &turn,
     )
 }
@@ -926,7 +928,8 @@ pub fn sweep(section: &TensorSpline, path: &TensorSpline, sections: usize) -> Re
 /// number until the largest deviation measured on a dense parameter grid is at
 /// most `tolerance`. Returns the solid and that measured deviation.
 ///
-/// u radial in the tube, v around the tube (closed), w along the helix.
+/// u radial in the tube, v around the tube (closed, from the outside
+/// downwards), w along the helix: right-handed, `det J > 0`.
 ///
 /// # Errors
 /// Sizes out of range, or a tolerance that 4096 sections per turn do not meet.
@@ -951,7 +954,7 @@ pub fn helix(
     let mut dw = Vec::with_capacity(2 * nv);
     for rho in [inner_tube_radius, tube_radius] {
         for (a, &wa) in tube.xy.iter().zip(&tube.w) {
-            disk.push((radius + rho * a[0], rho * a[1]));
+            disk.push((radius + rho * a[0], -rho * a[1]));
             dw.push(wa);
         }
     }

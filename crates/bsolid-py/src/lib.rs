@@ -460,8 +460,9 @@ impl PyTensorSpline {
             Ok(())
         })
     }
-    /// `(valid, orientation, min_det, max_det, folded, degenerate, cells)`,
-    /// each cell `(index, bounds, min_det, max_det, argmin, min_abs_boundary)`.
+    /// `(valid, orientation, min_det, max_det, folded, degenerate, cells,
+    /// status)`, each cell `(index, bounds, min_det, max_det, argmin,
+    /// min_abs_boundary)`, `status` the core's classification.
     #[allow(clippy::type_complexity)]
     fn validity(
         &self,
@@ -475,10 +476,12 @@ impl PyTensorSpline {
         Vec<usize>,
         Vec<usize>,
         Vec<([usize; 3], [(f64, f64); 3], f64, f64, [f64; 3], f64)>,
+        &'static str,
     )> {
         let v = py
             .detach(|| self.inner.validity(samples))
             .map_err(value_error)?;
+        let status = v.status();
         let cells = v
             .cells
             .into_iter()
@@ -501,6 +504,7 @@ impl PyTensorSpline {
             v.folded,
             v.degenerate,
             cells,
+            status,
         ))
     }
     #[allow(clippy::type_complexity)]
