@@ -12,7 +12,7 @@ import importlib
 __all__ = ["EXTRAS", "require", "message"]
 
 #: The extra of ``pyproject.toml`` ([project.optional-dependencies]) that installs each optional module.
-EXTRAS = {"meshio": "io", "trimesh": "io", "pyvista": "vtk", "dask": "dask", "distributed": "dask", "zarr": "dask"}
+EXTRAS = {"meshio": "io", "trimesh": "io", "pyvista": "vtk", "vtk": "vtk", "vtkmodules": "vtk", "dask": "dask", "distributed": "dask", "zarr": "dask"}
 
 
 def message(module, extra=None, what=None) -> str:

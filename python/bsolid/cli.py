@@ -285,7 +285,8 @@ def _cmd_export(args):
     ext = os.path.splitext(str(args.output))[1].lower()
     if ext not in _MESH_WRITERS:
         raise UsageError(f"path must end in .vtu, .vtk, .stl, .obj, .ply, .off, .glb or .gltf, got {args.output!r}")
-    _extras.require(_MESH_WRITERS[ext], "io", f"writing {ext}")
+    if not args.bezier:
+        _extras.require(_MESH_WRITERS[ext], "io", f"writing {ext}")
     entries = _read(args.file)
     if args.item is not None:
         k = _pick(entries, args.item, args.file)
@@ -294,6 +295,15 @@ def _cmd_export(args):
     else:
         raise UsageError(f"{args.file} holds {len(entries)} splines ({_names(entries)}): choose one with --item NAME or --item INDEX")
     s, label = entries[k].spline, _label(entries, k)
+    if args.bezier:
+        if ext != ".vtu":
+            raise UsageError(f"--bezier writes .vtu only (VTK's Bézier cells), got {args.output!r}")
+        _extras.require("vtkmodules", "vtk", "--bezier")
+        from . import iga
+
+        io.export_mesh(args.output, s, cells="bezier")
+        print(f"wrote {args.output}: {label}, {iga.extract(s).elements} Bézier cells")
+        return 0
     if isinstance(s, BSplineCurve):
         raise UsageError(f"{label} is a curve: export writes the meshes of surfaces and solids")
     mesh = s.mesh(_counts_for(s, args.plot_points))
@@ -446,6 +456,7 @@ def _parser():
     e.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.vtu or OUT.vtk (hexahedra with point data), or OUT.stl, .obj, .ply, .off, .glb, .gltf (boundary triangles)")
     e.add_argument("--item", metavar="NAME|INDEX", help="the spline to export, by its stored name or its index from 0 (needed when FILE holds several)")
     e.add_argument("--plot-points", type=_plot_points, metavar="N|U,V,W", help=_PLOT_POINTS_HELP)
+    e.add_argument("--bezier", action="store_true", help="OUT.vtu of the exact rational Bézier cells (one per knot-span element; needs pip install bsolid[vtk])")
     e.set_defaults(func=_cmd_export)
     c = sub.add_parser("convert", help="convert between bsolid JSON, geomdl JSON, splinepy JSON and Wolfram text",
                        description="Convert a file of splines. To bsolid JSON the names and metadata are kept; geomdl and "

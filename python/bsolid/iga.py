@@ -38,7 +38,7 @@ import numpy as np
 
 from ._convert import as_int, per_direction
 
-__all__ = ["BezierExtraction", "ElementQuadrature", "derivative_orders", "extract", "element_quadrature"]
+__all__ = ["BezierExtraction", "ElementQuadrature", "derivative_orders", "extract", "element_quadrature", "write_vtk_bezier", "VTK_BEZIER_CELL"]
 
 
 def _readonly(a):
@@ -267,3 +267,118 @@ def _core_of(spline):
     if not isinstance(spline, _TensorProduct):
         raise TypeError(f"spline must be a BSplineCurve, BSplineSurface or BSplineSolid, got {type(spline).__name__}")
     return spline._s
+
+
+#: VTK's cell types of Bézier cells, by the number of parametric directions.
+VTK_BEZIER_CELL = {1: 75, 2: 77, 3: 79}  # VTK_BEZIER_CURVE, _QUADRILATERAL, _HEXAHEDRON
+
+
+def _vtk_order(degree):
+    """``perm`` with ``perm[vtk_index] = local C-order index`` of a Bézier
+    element's points: VTK's own ``PointIndexFromIJK`` of
+    vtkHigherOrderHexahedron / vtkHigherOrderQuadrilateral (i along u, j
+    along v, k along w); a curve's points are its two ends, then the inside
+    ones in order (vtkHigherOrderCurve)."""
+    from vtkmodules.vtkCommonDataModel import vtkHigherOrderHexahedron, vtkHigherOrderQuadrilateral
+
+    p1 = [p + 1 for p in degree]
+    nb = int(np.prod(p1))
+    perm = np.empty(nb, dtype=np.int64)
+    for local, ijk in enumerate(np.ndindex(*p1)):
+        if len(degree) == 3:
+            k = vtkHigherOrderHexahedron.PointIndexFromIJK(*ijk, list(degree))
+        elif len(degree) == 2:
+            k = vtkHigherOrderQuadrilateral.PointIndexFromIJK(*ijk, list(degree))
+        else:
+            (i,) = ijk
+            k = 0 if i == 0 else 1 if i == degree[0] else i + 1
+        perm[k] = local
+    return perm
+
+
+def write_vtk_bezier(path, spline) -> None:
+    """Write a spline as exact rational Bézier cells of VTK to a ``.vtu`` file.
+
+    Each Bézier element of :func:`extract` becomes one ``VTK_BEZIER_HEXAHEDRON``
+    (79) for a solid, ``VTK_BEZIER_QUADRILATERAL`` (77) for a surface or
+    ``VTK_BEZIER_CURVE`` (75) for a curve, its Bézier control points in VTK's
+    order (``vtkHigherOrderHexahedron::PointIndexFromIJK``, i along u), the
+    cell degrees in the cell array ``HigherOrderDegrees`` and the weights in
+    the point array ``RationalWeights`` (1 for a polynomial spline), both set
+    as the attributes that ParaView and VTK's cells read. ParaView draws the
+    cells curved (raise *Nonlinear Subdivision Level* in its Display panel);
+    VTK's own cell functions evaluate them exactly as bsolid does (the tests
+    compare to 1e-12). Each cell has its own points (elements do not share
+    them). Written by VTK's XML writer, atomically: solids as VTU version 2.1
+    or later (VTK 9.7 writes 2.3), so that no reader applies the VTK 8 to 9
+    node permutation of higher-order hexahedra; VTK writes surfaces and
+    curves, which have no such permutation, as version 0.1.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Must end in ``.vtu``.
+    spline : BSplineCurve, BSplineSurface or BSplineSolid
+        Points in at most 3 dimensions (fewer are padded with zeros); every
+        degree at least 1. A closed direction is cut at its knots like an
+        open one.
+
+    Raises
+    ------
+    ModuleNotFoundError
+        Without the ``vtk`` package (``pip install bsolid[vtk]``).
+    ValueError
+        Another extension, points in more than 3 dimensions, a degree 0, or
+        more elements than the size limit allows (``bsolid.set_limits``).
+        Nothing is written.
+    """
+    import os
+
+    from . import _extras
+    from ._files import atomic_target
+
+    s = _core_of(spline)
+    if os.path.splitext(os.fspath(path))[1].lower() != ".vtu":
+        raise ValueError(f"path must end in .vtu for Bézier cells, got {os.fspath(path)!r}")
+    if s.dim > 3:
+        raise ValueError(f"VTU holds points of at most 3 coordinates, got {s.dim} (a {type(spline).__name__} in R^{s.dim})")
+    if min(s.degree) < 1:
+        d = "uvw"[list(s.degree).index(min(s.degree))]
+        raise ValueError(f"degree must be at least 1 in every direction for VTK Bézier cells, got degree {tuple(s.degree)} "
+                         f"(elevate_degree({d}=1) first)")
+    _extras.require("vtkmodules", "vtk", "cells='bezier'")
+    from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+    from vtkmodules.vtkCommonCore import vtkPoints
+    from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkUnstructuredGrid
+    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridWriter
+
+    ext = extract(spline)
+    nel, nb, dim = ext.points.shape
+    perm = _vtk_order(ext.degree)
+    pts = np.zeros((nel, nb, 3))
+    pts[..., :dim] = ext.points[:, perm]
+    w = np.ones((nel, nb)) if ext.weights is None else ext.weights[:, perm]
+    grid = vtkUnstructuredGrid()
+    points = vtkPoints()
+    points.SetData(numpy_to_vtk(pts.reshape(-1, 3), deep=True))
+    grid.SetPoints(points)
+    conn = np.arange(nel * nb, dtype=np.int64)
+    offsets = np.arange(0, nel * nb + 1, nb, dtype=np.int64)
+    cells = vtkCellArray()
+    cells.SetData(numpy_to_vtkIdTypeArray(offsets, deep=True), numpy_to_vtkIdTypeArray(conn, deep=True))
+    grid.SetCells(VTK_BEZIER_CELL[ext.ndir], cells)
+    weights = numpy_to_vtk(w.ravel(), deep=True)
+    weights.SetName("RationalWeights")
+    grid.GetPointData().SetRationalWeights(weights)
+    deg = np.zeros((nel, 3))
+    deg[:, : ext.ndir] = ext.degree
+    degrees = numpy_to_vtk(deg, deep=True)
+    degrees.SetName("HigherOrderDegrees")
+    grid.GetCellData().SetHigherOrderDegrees(degrees)
+    with atomic_target(path) as tmp:
+        writer = vtkXMLUnstructuredGridWriter()
+        writer.SetFileName(tmp)
+        writer.SetInputData(grid)
+        writer.SetDataModeToBinary()
+        if not writer.Write():
+            raise OSError(f"VTK could not write {os.fspath(path)!r}")

@@ -853,9 +853,12 @@ FLOAT32_FORMATS = (".stl", ".glb", ".gltf")
 _MESHIO_FORMAT = {".vtu": "vtu", ".vtk": "vtk", ".stl": "stl", ".obj": "obj", ".ply": "ply", ".off": "off"}
 
 
-def export_mesh(path, obj, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
+def export_mesh(path, obj, plot_points=None, color=(1.0, 0.82, 0.36), *, cells="linear") -> None:
     """Write a spline's mesh (or a HexMesh / QuadMesh), by the extension:
     ``.vtu`` / ``.vtk`` hexahedra with point data (parameters, det J);
+    with ``cells="bezier"`` a ``.vtu`` of the spline's exact rational Bézier
+    cells instead (a curve too; :func:`bsolid.iga.write_vtk_bezier`, needs
+    ``bsolid[vtk]``);
     ``.stl``, ``.obj``, ``.ply``, ``.off`` the boundary triangles (meshio);
     ``.glb`` / ``.gltf`` (one self-contained file) the boundary with vertex
     colours (trimesh). Atomic.
@@ -880,6 +883,16 @@ def export_mesh(path, obj, plot_points=None, color=(1.0, 0.82, 0.36)) -> None:
     """
     _path_first("export_mesh", path, obj)
     from .mesh import HexMesh, QuadMesh
+
+    if cells not in ("linear", "bezier"):
+        raise ValueError(f"cells must be 'linear' or 'bezier', got {cells!r}")
+    if cells == "bezier":
+        from . import iga
+
+        if os.path.splitext(str(path))[1].lower() != ".vtu":
+            raise ValueError(f"cells='bezier' writes .vtu only (VTK's Bézier cells), got {str(path)!r}")
+        iga.write_vtk_bezier(path, obj)
+        return
 
     ext = os.path.splitext(str(path))[1].lower()
     if ext not in _MESHIO_FORMAT and ext not in (".glb", ".gltf"):
