@@ -35,11 +35,12 @@ CASES = {
 }
 
 
+@pytest.mark.parametrize("min_degree", [1, 2])
 @pytest.mark.parametrize("name", CASES)
-def test_vtk_evaluates_the_cells_as_bsolid(tmp_path, name):
+def test_vtk_evaluates_the_cells_as_bsolid(tmp_path, name, min_degree):
     s = CASES[name]()
     path = tmp_path / "cells.vtu"
-    iga.write_vtk_bezier(path, s)
+    iga.write_vtk_bezier(path, s, min_degree=min_degree)
     head = path.read_bytes()[:2000].decode("latin-1")
     version = float(re.search(r'<VTKFile type="UnstructuredGrid" version="([0-9.]+)"', head).group(1))
     if s._NDIR == 3:
@@ -52,6 +53,8 @@ def test_vtk_evaluates_the_cells_as_bsolid(tmp_path, name):
     ext = iga.extract(s)
     nd = s._NDIR
     assert grid.GetNumberOfCells() == ext.elements
+    degrees = [max(p, min_degree) for p in ext.degree]
+    assert grid.GetCell(0).GetNumberOfPoints() == np.prod(np.array(degrees) + 1)
     rng = np.random.default_rng(7)
     x = np.zeros(3)
     scale = np.abs(s.control_points).max()
@@ -94,13 +97,15 @@ def test_bad_input_writes_nothing(tmp_path, monkeypatch):
         iga.write_vtk_bezier(tmp_path / "x.vtk", shapes.box())
     with pytest.raises(ValueError, match=r"degree must be at least 1 in every direction .* \(elevate_degree\(u=1\) first\)"):
         iga.write_vtk_bezier(p, bsolid.BSplineCurve([[0.0], [1.0]], degree=0))
+    with pytest.raises(ValueError, match="min_degree must be an integer of at least 1, got 0"):
+        iga.write_vtk_bezier(p, shapes.box(), min_degree=0)
     with pytest.raises(ValueError, match="VTU holds points of at most 3 coordinates, got 4"):
         iga.write_vtk_bezier(p, bsolid.BSplineCurve(np.eye(4)))
     old = bsolid.limits()["max_bytes"]
     try:
         bsolid.set_limits(max_bytes=4096)
         with pytest.raises(ValueError, match="^elements: the Bézier extraction would need"):
-            iga.write_vtk_bezier(p, shapes.torus())
+            iga.write_vtk_bezier(p, shapes.torus(), min_degree=1)
     finally:
         bsolid.set_limits(max_bytes=old)
     import builtins

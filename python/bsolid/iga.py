@@ -296,7 +296,7 @@ def _vtk_order(degree):
     return perm
 
 
-def write_vtk_bezier(path, spline) -> None:
+def write_vtk_bezier(path, spline, *, min_degree=2) -> None:
     """Write a spline as exact rational Bézier cells of VTK to a ``.vtu`` file.
 
     Each Bézier element of :func:`extract` becomes one ``VTK_BEZIER_HEXAHEDRON``
@@ -308,8 +308,9 @@ def write_vtk_bezier(path, spline) -> None:
     as the attributes that ParaView and VTK's cells read. ParaView draws the
     cells curved (raise *Nonlinear Subdivision Level* in its Display panel);
     VTK's own cell functions evaluate them exactly as bsolid does (the tests
-    compare to 1e-12). Each cell has its own points (elements do not share
-    them). Written by VTK's XML writer, atomically: solids as VTU version 2.1
+    compare to 1e-12). Neighbouring cells share the Bézier points of their
+    common face (merged where position and weight agree to 1e-12 of the
+    net's size), so VTK sees them connected. Written by VTK's XML writer, atomically: solids as VTU version 2.1
     or later (VTK 9.7 writes 2.3), so that no reader applies the VTK 8 to 9
     node permutation of higher-order hexahedra; VTK writes surfaces and
     curves, which have no such permutation, as version 0.1.
@@ -322,6 +323,13 @@ def write_vtk_bezier(path, spline) -> None:
         Points in at most 3 dimensions (fewer are padded with zeros); every
         degree at least 1. A closed direction is cut at its knots like an
         open one.
+    min_degree : int, default 2
+        Directions of a lower degree are elevated to it first (exact: the
+        geometry is unchanged). VTK 9.7 evaluates Bézier cells of order 1 in
+        some direction right (the tests), but draws their faces wrongly under
+        nonlinear subdivision (a stepped, striped hollow cylinder), so the
+        default writes every direction at least quadratic; ``min_degree=1``
+        writes the spline's own degrees.
 
     Raises
     ------
@@ -346,7 +354,11 @@ def write_vtk_bezier(path, spline) -> None:
         d = "uvw"[list(s.degree).index(min(s.degree))]
         raise ValueError(f"degree must be at least 1 in every direction for VTK Bézier cells, got degree {tuple(s.degree)} "
                          f"(elevate_degree({d}=1) first)")
+    lift = as_int(min_degree, "min_degree", minimum=1)
     _extras.require("vtkmodules", "vtk", "cells='bezier'")
+    low = {"uvw"[d]: lift - p for d, p in enumerate(s.degree) if p < lift}
+    if low:
+        spline = spline.elevate_degree(**low) if s.ndir > 1 else spline.elevate_degree(low["u"])
     from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
     from vtkmodules.vtkCommonCore import vtkPoints
     from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkUnstructuredGrid
@@ -358,16 +370,23 @@ def write_vtk_bezier(path, spline) -> None:
     pts = np.zeros((nel, nb, 3))
     pts[..., :dim] = ext.points[:, perm]
     w = np.ones((nel, nb)) if ext.weights is None else ext.weights[:, perm]
+    # elements share the Bézier points of their common faces (equal to
+    # rounding): one point for each (x, y, z, w) up to 1e-12 of the net's
+    # size, so that VTK sees the cells connected (no inner faces on the
+    # surface, smooth normals across cells)
+    xw = np.concatenate([pts.reshape(-1, 3), w.reshape(-1, 1)], axis=1)
+    size = max(float(np.abs(xw).max()), 1.0)
+    _, first, conn = np.unique(np.round(xw / (1e-12 * size)), axis=0, return_index=True, return_inverse=True)
+    conn = conn.reshape(-1).astype(np.int64)
     grid = vtkUnstructuredGrid()
     points = vtkPoints()
-    points.SetData(numpy_to_vtk(pts.reshape(-1, 3), deep=True))
+    points.SetData(numpy_to_vtk(np.ascontiguousarray(pts.reshape(-1, 3)[first]), deep=True))
     grid.SetPoints(points)
-    conn = np.arange(nel * nb, dtype=np.int64)
     offsets = np.arange(0, nel * nb + 1, nb, dtype=np.int64)
     cells = vtkCellArray()
     cells.SetData(numpy_to_vtkIdTypeArray(offsets, deep=True), numpy_to_vtkIdTypeArray(conn, deep=True))
     grid.SetCells(VTK_BEZIER_CELL[ext.ndir], cells)
-    weights = numpy_to_vtk(w.ravel(), deep=True)
+    weights = numpy_to_vtk(np.ascontiguousarray(w.ravel()[first]), deep=True)
     weights.SetName("RationalWeights")
     grid.GetPointData().SetRationalWeights(weights)
     deg = np.zeros((nel, 3))
