@@ -4,7 +4,7 @@ A B-spline or NURBS curve, surface or solid is the geometry *and* the basis
 of isogeometric analysis (Hughes, Cottrell & Bazilevs 2005). This module
 gives what a solver needs, computed in the Rust core (docs/iga.md):
 
-- :meth:`BSplineSolid.basis_functions <bsolid.BSplineSolid.basis_functions>`
+- ``basis_functions``
   (and the curve's and the surface's): the non-zero basis functions and
   their derivatives at a batch of parameters, with their control points'
   indices;
@@ -48,7 +48,7 @@ def _readonly(a):
 
 
 def derivative_orders(ndir, deriv):
-    """The derivative orders of :meth:`~bsolid.BSplineSolid.basis_functions`
+    """The derivative orders of ``basis_functions``
     with ``deriv > 0``: every multi-index of total order at most ``deriv``,
     by total order, then with the higher order in ``u`` first.
 
@@ -230,14 +230,14 @@ def element_quadrature(spline, points_per_element=None) -> ElementQuadrature:
     the tensor Gauss-Legendre points on the element's parameter box, and
     there the physical points, ``det J`` and the weights ``w_ref |box| |det
     J|``. The weights of all elements sum to the volume (area, length):
-    :meth:`~bsolid.BSplineSolid.volume` is their sum.
+    :meth:`~bsolid.splines.BSplineSolid.volume` is their sum.
 
     Parameters
     ----------
     spline : BSplineCurve, BSplineSurface or BSplineSolid
     points_per_element : int or sequence of int, optional
         Gauss points per direction of each element; default ``2 p + 1`` (plus
-        6 when rational), the default of :meth:`~bsolid.BSplineSolid.quadrature`.
+        6 when rational), the default of :meth:`~bsolid.splines.BSplineSolid.quadrature`.
         ``p + 1`` per direction integrates a stiffness matrix of a polynomial
         spline on an affine map exactly.
 

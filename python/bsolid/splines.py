@@ -52,8 +52,7 @@ class Quadrature(NamedTuple):
 
 
 class BasisFunctions(NamedTuple):
-    """What :meth:`BSplineSolid.basis_functions` (and the curve's and the
-    surface's) returns: the non-zero basis functions at each point."""
+    """What ``basis_functions`` of a curve, a surface or a solid returns: the non-zero basis functions at each point."""
 
     #: Flat indices of the control points, int64, shape (..., nb).
     indices: np.ndarray
