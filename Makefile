@@ -87,6 +87,7 @@ fuzz test-fuzz: fuzz-tool
 # The peers side by side (writes BENCHMARKS.md), then the core's criterion benches.
 bench: $(VENV)/.built
 	$(PY) benchmarks/run.py
+	$(PY) benchmarks/iga.py
 	cargo bench -p bsolid-core --bench evaluate
 
 # An abi3 wheel (every CPython >= 3.11 on this platform) into dist/: baseline

@@ -38,3 +38,17 @@ def test_targets_are_judged_from_the_measured_rows():
     assert "(B cubic NURBS 20^3) | 2.0 x the floor (4.00 ms vs 2.00 ms) | yes |" in text
     assert "| knot insertion >= 5 x splipy | 3.0 x" in text and "no, short by 1.67 x" in text
     assert "first derivatives >= 10 x scipy | not measured" in text
+
+
+def test_iga_assemblies_agree_on_a_small_solid():
+    """benchmarks/iga.py's two stiffness assemblies (bsolid's and scipy's
+    design matrices) agree to 1e-12 on 4^3 elements."""
+    import scipy.sparse  # noqa: F401
+
+    bench = pytest.importorskip("iga")
+    s = bench.solid(4)
+    from bsolid import iga as bsolid_iga
+
+    ext = bsolid_iga.extract(s)
+    a, b = bench.bsolid_assembly(s, ext, 4), bench.scipy_assembly(s, ext, 4)
+    assert abs(a - b).max() <= 1e-12 * abs(a).max()
