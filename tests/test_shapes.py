@@ -325,3 +325,14 @@ def test_helix_deviation_matches_an_independent_measurement(tol):
 def test_bad_input(call, exc, match):
     with pytest.raises(exc, match=match):
         call()
+
+
+def test_info_says_left_handed(tmp_path, capsys):
+    from bsolid import cli
+
+    bsolid.save(tmp_path / "lh.json", shapes.box().reverse(u=True))
+    bsolid.save(tmp_path / "t.json", shapes.torus())
+    assert cli.main(["info", str(tmp_path / "lh.json"), str(tmp_path / "t.json")]) == 0
+    out = capsys.readouterr().out
+    assert "    valid but left-handed (det J < 0; reverse(u=True) makes it right-handed): 1 cells" in out
+    assert "    valid: 16 cells, det J in [4.634, 110.6]" in out
