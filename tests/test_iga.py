@@ -217,3 +217,9 @@ def test_too_many_elements_is_refused_before_any_work():
             iga.extract(s)
     finally:
         bsolid.set_limits(max_bytes=old)
+
+
+def test_too_many_gauss_points_are_named():
+    c = bsolid.BSplineCurve([[0.0], [1.0]], degree=1)
+    with pytest.raises(ValueError, match="points_per_element must be at most 1024, got 2000"):
+        iga.element_quadrature(c, 2000)

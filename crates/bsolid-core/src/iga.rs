@@ -240,7 +240,18 @@ impl TensorSpline {
         let rational = self.is_rational();
         // the Leibniz terms of each order m: (l, m - l, C(m, l)) for 0 < l <= m
         // with l within the degrees (the weight function's higher derivatives vanish)
-        let pos = |m: [usize; 3]| orders.iter().position(|&o| o == m);
+        // the position of each order in `orders`, by a table over the box 0..=deriv
+        let side = deriv + 1;
+        let mut table = vec![usize::MAX; if rational { side * side * side } else { 0 }];
+        if rational {
+            for (k, o) in orders.iter().enumerate() {
+                table[(o[0] * side + o[1]) * side + o[2]] = k;
+            }
+        }
+        let pos = |m: [usize; 3]| {
+            let k = table[(m[0] * side + m[1]) * side + m[2]];
+            (k != usize::MAX).then_some(k)
+        };
         let mut terms: Vec<Vec<(usize, usize, f64)>> = Vec::with_capacity(no);
         if rational {
             for &m in &orders {
@@ -527,9 +538,8 @@ impl TensorSpline {
         }
         let spans: Vec<Vec<usize>> = (0..nd).map(|d| element_spans(&self.dirs[d])).collect();
         let nel: usize = spans.iter().map(Vec::len).product();
-        let nqt: usize = nq.iter().product();
         let bytes = 8 * (2 * nd + 2 * self.dim + self.dim * nd + 2);
-        let mut shape = vec![nel];
+        let mut shape = vec![nel.max(1)];
         shape.extend_from_slice(nq);
         check(
             "points_per_element",
@@ -537,6 +547,15 @@ impl TensorSpline {
             &shape,
             bytes,
         )?;
+        // the size was checked first: the product of the counts cannot overflow now
+        if let Some(&q) = nq.iter().find(|&&q| q > crate::analysis::MAX_GAUSS_POINTS) {
+            return Err(Error::AboveMaximum {
+                param: "points_per_element".into(),
+                max: crate::analysis::MAX_GAUSS_POINTS as i64,
+                value: q.try_into().unwrap_or(i64::MAX),
+            });
+        }
+        let nqt: usize = nq.iter().product();
         let rules: Vec<(Vec<f64>, Vec<f64>)> = nq
             .iter()
             .map(|&q| {
