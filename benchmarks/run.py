@@ -514,8 +514,9 @@ def kept_sections(path):
         return []
     text = open(path).read()
     out = []
-    for m in re.finditer(r"^## .*?(?=^## |\Z)", text, flags=re.S | re.M):
-        if m.group(0).startswith(KEPT):
+    # a section may open with a marker line (<!-- ffd -->, which ffd.py splices by)
+    for m in re.finditer(r"^(<!-- [a-z]+ -->\n)?(## .*?)(?=^<!-- [a-z]+ -->\n## |^## |\Z)", text, flags=re.S | re.M):
+        if m.group(2).startswith(KEPT):
             out.append(m.group(0).rstrip("\n") + "\n")
     return out
 
