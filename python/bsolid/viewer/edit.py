@@ -391,7 +391,7 @@ class EditSession:
         # a lattice around an embedded mesh is a frame: nearly clear, so the mesh shows
         scene = scene.add(self.spline, name=self.name or "solid", opacity=0.6 if self.mesh is None else 0.12)
         if self.folded:
-            scene = scene.add(Folded(self.spline, self.folded), name="folded cells", opacity=0.3)
+            scene = scene.add(Folded(self.spline, self.folded), name="folded cells")
         if self.mesh is not None:
             scene = scene.add(self.deformed_mesh(), name=os.path.basename(self.mesh_path), color=(0.36841, 0.50677, 0.70979))
         return encode(scene, compress=compress, edit=1)

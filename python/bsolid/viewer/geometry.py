@@ -323,14 +323,13 @@ def _item(body, fields, item, st, opt, index):
         seg = np.concatenate([_shell._lift(s) for s in seg]) if seg else np.zeros((0, 3))
         parts.append(body.lines(seg, _rgb(st.color, item.color), _lw(st, item.linewidth)))
     elif isinstance(item, Folded):
+        # the cells' edges in red: lines cost a browser far less than
+        # translucent faces, which pile up where thousands of cells fold
         out["type"] = "folded"
         if len(item.corners):
-            body.count(12 * len(item.corners), "the folded cells")
-            from ..mesh import HEX_FACES
-
-            quads = (np.arange(len(item.corners))[:, None, None] * 8 + HEX_FACES[None]).reshape(-1, 4)
-            tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
-            parts.append(body.mesh(item.corners.reshape(-1, 3), tris, _rgb(st.color, "red"), op))
+            edges = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)])
+            seg = item.corners[:, edges, :].reshape(-1, 3)
+            parts.append(body.lines(seg, _rgb(st.color, "red"), _lw(st, 1.5)))
     else:
         raise TypeError(f"cannot draw a {type(item).__name__}; add splines, meshes, Lattice, Points or Lines")
     return out
@@ -338,8 +337,8 @@ def _item(body, fields, item, st, opt, index):
 
 class Folded:
     """The knot-span cells of a solid where it folds (``det J`` changes sign
-    inside), each drawn as the hexahedron of its 8 corners: the editor shows
-    them in red. ``cells`` are :class:`bsolid.analysis.Cell`."""
+    inside), each drawn as the edges of the hexahedron of its 8 corners: the
+    editor shows them in red. ``cells`` are :class:`bsolid.analysis.Cell`."""
 
     def __init__(self, solid, cells):
         from ..mesh import HEX_FACES  # noqa: F401 - the corner order below is VTK's, as HEX_FACES expects
