@@ -125,7 +125,9 @@ def main():
         "the page, by design).", "",
         "| solid | net | messages sent | drawn | median | 95th percentile | server per edit (median) | one frame at full resolution (median) |",
         "|---|---|---|---|---|---|---|---|", *rows, "",
-        "Targets (issue 13): under 30 ms median and under 100 ms at the 95th percentile.", ""])
+        "Targets (issue 13): under 30 ms median and under 100 ms at the 95th percentile. The last two columns split the latency: "
+        "the server's part, and one frame of the page on this renderer (a software renderer here: a GPU draws a frame in a few "
+        "milliseconds).", ""])
     bench = os.path.join(ROOT, "BENCHMARKS.md")
     old = open(bench).read()
     new = (re.sub(r"## Editing\n.*?(?=\n## |\Z)", text.rstrip("\n") + "\n", old, flags=re.S) if "## Editing" in old
