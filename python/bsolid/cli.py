@@ -429,7 +429,8 @@ def _cmd_paper(args):
     from . import paper
 
     files = paper.figures(args.out, fmt=args.format, progress=_Progress())
-    print(f"wrote {len(files) - 1} figures and {files[-1]}")
+    views = sum(1 for f in files[:-1] if f.endswith(".html"))
+    print(f"wrote {len(files) - 1 - views} figures, {views} interactive views (.html) and {files[-1]}")
     return 0
 
 
