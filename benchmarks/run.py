@@ -503,7 +503,7 @@ def write_report(rows, one, bw, out_bytes, mem_grid, mem_1e7, commit):
 
 
 #: Headings of the sections of BENCHMARKS.md that other scripts write.
-KEPT = ("## Free-form deformation", "## Isogeometric analysis", "## Interactive views", "## Editing")
+KEPT = ("## Free-form deformation", "## Isogeometric analysis", "## Interactive views", "## Editing", "## Scale")
 
 
 def kept_sections(path):
