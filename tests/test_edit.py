@@ -21,6 +21,7 @@ import bsolid
 from bsolid import io, paper, shapes
 from bsolid.viewer.edit import MAX_MESSAGE_BYTES, EditError, EditSession
 from bsolid.viewer.geometry import decode
+from json_numbers import changed_numbers
 
 
 @pytest.fixture
@@ -28,18 +29,6 @@ def model(tmp_path):
     p = tmp_path / "model.json"
     bsolid.save(p, {"ring": paper.ring_solid(), "nurbs": paper.nurbs_example(), "curve": paper.curve_3d()})
     return p
-
-
-def _numbers(obj, path=()):
-    """Every number of a parsed JSON document with its path."""
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            yield from _numbers(v, path + (k,))
-    elif isinstance(obj, list):
-        for i, v in enumerate(obj):
-            yield from _numbers(v, path + (i,))
-    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
-        yield path, obj
 
 
 def test_a_move_saved_changes_that_point_only_and_every_other_number_comes_back_bit_for_bit(model):
@@ -50,12 +39,9 @@ def test_a_move_saved_changes_that_point_only_and_every_other_number_comes_back_
     assert ed.dirty and len(ed.undo_steps) == 1  # a drag is one undo step
     ed.apply({"seq": 3, "op": "save"})
     assert not ed.dirty
-    a, b = json.loads(before), json.loads(model.read_bytes())
-    na, nb = dict(_numbers(a)), dict(_numbers(b))
-    assert na.keys() == nb.keys()
-    changed = {p for p in na if struct.pack("<d", float(na[p])) != struct.pack("<d", float(nb[p]))}
-    # the moved point's y and z in the nurbs entry, nothing else
-    assert len(changed) == 2 and all("nurbs" in map(str, p) or 1 in p for p in changed), changed
+    changed = changed_numbers(before, model.read_bytes())
+    # the moved point's y and z in the nurbs entry (the second), nothing else
+    assert changed == {("items", 1, "control_points", 1, 2, 3, 1), ("items", 1, "control_points", 1, 2, 3, 2)}, changed
     s = io.load_model(model)[1].spline
     want = paper.nurbs_example().control_points[1, 2, 3] + [0.0, 0.25, -0.5]
     assert np.array_equal(s.control_points[1, 2, 3], want)
@@ -291,7 +277,7 @@ def test_2000_edits_in_a_row_all_applied_in_order_with_flat_memory(tmp_path):
                         if k in (500, 1000, 2000):
                             mem[k] = rss()
                     await ws.send_str(json.dumps({"seq": 2001, "op": "save"}))
-                    while json.loads((await ws.receive()).data if True else "")["type"] != "saved":
+                    while json.loads((await ws.receive()).data)["type"] != "saved":
                         pass
                     return mem
 

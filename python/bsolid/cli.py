@@ -287,22 +287,28 @@ def _scene_of_file(args):
     return scene, entries, chosen
 
 
-def _cmd_view(args):
-    from .viewer import server
-
-    host = server.check_host(args.host, args.allow_remote)
-    scene, entries, chosen = _scene_of_file(args)
-    srv = server.ViewServer.of(scene, host=host, port=args.port, title=f"bsolid view {os.path.basename(args.file)}")
+def _serve(srv, args, what, hint):
+    """Run a viewer's server until Ctrl-C: print the URL (and open the
+    browser unless --no-browser)."""
 
     def ready(url):
-        print(f"bsolid view: {_described(entries, chosen)} at {url}", flush=True)
-        print("press Ctrl-C to stop", flush=True)
+        print(f"bsolid {args.command}: {what} at {url}", flush=True)
+        print(f"press Ctrl-C to stop{hint}", flush=True)
         if not args.no_browser:
             import webbrowser
 
             webbrowser.open(url)
 
     srv.run(ready)
+
+
+def _cmd_view(args):
+    from .viewer import server
+
+    host = server.check_host(args.host, args.allow_remote)
+    scene, entries, chosen = _scene_of_file(args)
+    srv = server.ViewServer.of(scene, host=host, port=args.port, title=f"bsolid view {os.path.basename(args.file)}")
+    _serve(srv, args, _described(entries, chosen), "")
     print("bsolid view: stopped", flush=True)
     return 0
 
@@ -316,16 +322,7 @@ def _cmd_edit(args):
     except ValueError as exc:
         raise UsageError(_first_line(exc)) from None
     srv = server.EditServer(session, host=host, port=args.port, title=f"bsolid edit {os.path.basename(args.file)}")
-
-    def ready(url):
-        print(f"bsolid edit: {session.name or 'the solid'} of {args.file} at {url}", flush=True)
-        print("press Ctrl-C to stop (unsaved changes are lost)", flush=True)
-        if not args.no_browser:
-            import webbrowser
-
-            webbrowser.open(url)
-
-    srv.run(ready)
+    _serve(srv, args, f"{session.name or 'the solid'} of {args.file}", " (unsaved changes are lost)")
     print("bsolid edit: stopped" + (" with unsaved changes" if session.dirty else ""), flush=True)
     return 0
 

@@ -3,9 +3,6 @@ events: drag a control point with the gizmo, type a weight, undo, save."""
 
 from __future__ import annotations
 
-import json
-import struct
-
 import numpy as np
 import pytest  # noqa: F401 - importorskip
 
@@ -13,18 +10,9 @@ import bsolid
 from bsolid import io, paper
 from bsolid.viewer.edit import EditSession
 
+from json_numbers import changed_numbers
+
 from .conftest import pixels, serving, wait_ready
-
-
-def _numbers(obj, path=()):
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            yield from _numbers(v, path + (k,))
-    elif isinstance(obj, list):
-        for i, v in enumerate(obj):
-            yield from _numbers(v, path + (i,))
-    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
-        yield path, obj
 
 
 def _shot(page, name):
@@ -35,6 +23,18 @@ def _shot(page, name):
     folder = os.environ.get("BSOLID_SHOTS")
     if folder:
         page.screenshot(path=os.path.join(folder, f"{name}.png"))
+
+
+def _drag_gizmo(page, steps, dx, dy):
+    """Real mouse events: press on the gizmo's centre, move by (dx, dy)
+    pixels ``steps`` times, release."""
+    pos = page.evaluate("bsolidView.gizmoScreenPosition()")
+    page.mouse.move(pos["x"], pos["y"])
+    page.mouse.down()
+    for k in range(1, steps + 1):
+        page.mouse.move(pos["x"] + dx * k, pos["y"] + dy * k)
+        page.wait_for_timeout(30)
+    page.mouse.up()
 
 
 def _seq(page):
@@ -71,13 +71,7 @@ def test_drag_a_control_point_with_the_gizmo_then_save(page, tmp_path):
         _shot(page, "editor-select")
         img0 = pixels(page)
         seq0 = _seq(page)
-        pos = page.evaluate("bsolidView.gizmoScreenPosition()")
-        page.mouse.move(pos["x"], pos["y"])
-        page.mouse.down()
-        for k in range(1, 13):
-            page.mouse.move(pos["x"] + 6 * k, pos["y"] - 8 * k)
-            page.wait_for_timeout(30)
-        page.mouse.up()
+        _drag_gizmo(page, 12, 6, -8)
         _wait_seq_above(page, seq0)
         page.wait_for_timeout(500)
         _shot(page, "editor-drag")
@@ -90,9 +84,9 @@ def test_drag_a_control_point_with_the_gizmo_then_save(page, tmp_path):
         assert page.problems == []
     moved = io.load(p).control_points[2, 4, 0]
     assert not np.array_equal(moved, paper.hollow_cylinder_step(4).control_points[2, 4, 0])
-    na, nb = dict(_numbers(json.loads(before))), dict(_numbers(json.loads(p.read_bytes())))
-    changed = {k for k in na if struct.pack("<d", float(na[k])) != struct.pack("<d", float(nb[k]))}
-    assert 1 <= len(changed) <= 3, changed  # the moved point's coordinates only
+    changed = changed_numbers(before, p.read_bytes())
+    # the moved point's coordinates only (a screen-plane drag may leave one of them)
+    assert changed and changed <= {("items", 0, "control_points", 2, 4, 0, c) for c in range(3)}, changed
 
 
 def test_a_weight_typed_undo_and_an_invalid_weight(page, tmp_path):
@@ -225,13 +219,7 @@ def test_live_ffd_the_mesh_follows_a_dragged_lattice_point_and_exports(page, tmp
         page.wait_for_timeout(300)
         img0 = pixels(page)
         seq0 = _seq(page)
-        pos = page.evaluate("bsolidView.gizmoScreenPosition()")
-        page.mouse.move(pos["x"], pos["y"])
-        page.mouse.down()
-        for k in range(1, 11):
-            page.mouse.move(pos["x"] + 8 * k, pos["y"] - 6 * k)
-            page.wait_for_timeout(30)
-        page.mouse.up()
+        _drag_gizmo(page, 10, 8, -6)
         _wait_seq_above(page, seq0)
         page.wait_for_timeout(500)
         _shot(page, "editor-ffd")

@@ -6,6 +6,7 @@ import { BufferAttribute, BufferGeometry, Object3D, Points, Vector3 } from 'thre
 import { TransformControls } from 'three/examples/jsm/controls/TransformControls.js';
 import { pointsMaterial } from './materials.js';
 import { formatNumber } from './colormap.js';
+import { h, injectStyle } from './ui.js';
 import {
   carrySelection, centroid, clickSelection, flatIndex, FrameThrottle, isFresh, layerIndices, nearestPoint, netIndex, parseNumber,
 } from './selection.js';
@@ -40,26 +41,6 @@ const CSS = `
 .bsv-edit .bsv-status { color: #555; min-height: 1.2em; }
 `;
 
-function injectStyle(doc) {
-  if (doc.getElementById(STYLE_ID)) return;
-  const style = doc.createElement('style');
-  style.id = STYLE_ID;
-  style.textContent = CSS;
-  doc.head.appendChild(style);
-}
-
-function h(doc, tag, props = {}, children = []) {
-  const e = doc.createElement(tag);
-  for (const [k, v] of Object.entries(props)) {
-    if (k === 'testid') e.dataset.testid = v;
-    else if (k === 'class') e.className = v;
-    else if (k.startsWith('on')) e.addEventListener(k.slice(2), v);
-    else if (k in e) e[k] = v;
-    else e.setAttribute(k, v);
-  }
-  for (const c of children) e.append(c);
-  return e;
-}
 
 const isTextInput = (t) => t && (t.tagName === 'INPUT' || t.tagName === 'TEXTAREA' || t.tagName === 'SELECT' || t.isContentEditable);
 
@@ -470,7 +451,7 @@ export class Editor {
 
   #buildPanel() {
     const doc = this.doc;
-    injectStyle(doc);
+    injectStyle(doc, STYLE_ID, CSS);
     const button = (testid, text, onclick, title = '') => h(doc, 'button', { type: 'button', testid, textContent: text, onclick, title });
     const dirSelect = (testid, title, onchange) => h(doc, 'select', { testid, title, 'aria-label': title, onchange }, DIRS.map((d) => h(doc, 'option', { value: d, textContent: d })));
     const text = (testid, title, extra = {}) => h(doc, 'input', { type: 'text', testid, title, 'aria-label': title, inputMode: 'decimal', spellcheck: false, ...extra });

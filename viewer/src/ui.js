@@ -27,15 +27,17 @@ const CSS = `
 .bsv-root [hidden] { display: none !important; }
 `;
 
-function injectStyle(doc) {
-  if (doc.getElementById(STYLE_ID)) return;
+/** Adds a style sheet to the document once (by its id). */
+export function injectStyle(doc, id = STYLE_ID, css = CSS) {
+  if (doc.getElementById(id)) return;
   const style = doc.createElement('style');
-  style.id = STYLE_ID;
-  style.textContent = CSS;
+  style.id = id;
+  style.textContent = css;
   doc.head.appendChild(style);
 }
 
-function h(doc, tag, props = {}, children = []) {
+/** An element with properties (testid, class, on* listeners, attributes) and children. */
+export function h(doc, tag, props = {}, children = []) {
   const e = doc.createElement(tag);
   for (const [k, v] of Object.entries(props)) {
     if (k === 'testid') e.dataset.testid = v;

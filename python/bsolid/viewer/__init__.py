@@ -27,7 +27,7 @@ from importlib import resources
 
 from .geometry import MAX_TRIANGLES, decode, encode, scene_of
 
-__all__ = ["encode", "decode", "to_html", "save_html", "bundle", "widget", "MAX_TRIANGLES"]
+__all__ = ["encode", "decode", "to_html", "save_html", "page", "bundle", "widget", "MAX_TRIANGLES"]
 
 _BUNDLE = "bsolid-viewer.js"
 
@@ -48,30 +48,41 @@ def _inline(js: str) -> str:
     return js.replace("</script", "<\\/script").replace("<!--", "<\\!--")
 
 
-_PAGE = """<!DOCTYPE html>
+def page(title, body) -> str:
+    """An HTML page of the viewer: the document, the full-window element
+    ``#bsolid`` the front-end draws in, then ``body`` (its scripts). The
+    self-contained file and the server's view and edit pages are all this."""
+    return f"""<!DOCTYPE html>
 <html lang="en">
 <head>
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <meta name="generator" content="bsolid">
 <link rel="icon" href="data:,">
-<title>{title}</title>
+<title>{html.escape(str(title))}</title>
 <style>html, body {{ margin: 0; height: 100%; background: #fff; }} #bsolid {{ position: fixed; inset: 0; }}</style>
 </head>
 <body>
 <div id="bsolid"></div>
-<script type="application/octet-stream" id="bsolid-data">{data}</script>
-<script type="module">{bundle}</script>
-<script type="module">
+{body}
+</body>
+</html>
+"""
+
+
+def _embedded(data, js):
+    """The self-contained page's scripts: the geometry (base64), the bundle, the boot."""
+    return (f'<script type="application/octet-stream" id="bsolid-data">{data}</script>\n'
+            f'<script type="module">{js}</script>\n' + _BOOT)
+
+
+_BOOT = """<script type="module">
 const text = document.getElementById("bsolid-data").textContent.trim();
 const bin = atob(text);
 const bytes = new Uint8Array(bin.length);
 for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
-globalThis.bsolidViewer.mount(document.getElementById("bsolid"), {{ data: bytes }});
-</script>
-</body>
-</html>
-"""
+globalThis.bsolidViewer.mount(document.getElementById("bsolid"), { data: bytes });
+</script>"""
 
 
 def to_html(scene, *, title=None) -> str:
@@ -81,7 +92,7 @@ def to_html(scene, *, title=None) -> str:
     scene = scene_of(scene)
     blob = encode(scene)
     t = title if title is not None else (scene.title or "bsolid")
-    return _PAGE.format(title=html.escape(str(t)), data=base64.b64encode(blob).decode("ascii"), bundle=_inline(bundle()))
+    return page(t, _embedded(base64.b64encode(blob).decode("ascii"), _inline(bundle())))
 
 
 def save_html(path, scene, *, title=None):

@@ -236,12 +236,11 @@ class EditSession:
             raise EditError(f"the editor moves points in 3-D; this solid's points have {P.shape[-1]} coordinates")
         P[idx] += by
         new = _rebuilt(base, control_points=P)
+        self._drag = base  # the drag's start: its previews replace each other, one undo step when it ends
         if final:
-            self._drag = base
             self._commit(new)
         else:
-            self._drag = base
-            self.spline = new  # the drag's preview: one undo step when it ends
+            self.spline = new
 
     def _op_set(self, msg):
         self._end_drag()

@@ -341,8 +341,6 @@ class Folded:
     editor shows them in red. ``cells`` are :class:`bsolid.analysis.Cell`."""
 
     def __init__(self, solid, cells):
-        from ..mesh import HEX_FACES  # noqa: F401 - the corner order below is VTK's, as HEX_FACES expects
-
         b = np.array([c.bounds for c in cells], dtype=float).reshape(-1, 3, 2)
         # VTK's corner order: (0,0,0) (1,0,0) (1,1,0) (0,1,0), then the same at w's upper end
         order = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]])

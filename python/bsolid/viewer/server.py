@@ -17,6 +17,7 @@ gets 403). Nothing is written, and no request names a file.
 from __future__ import annotations
 
 import asyncio
+import collections
 import hmac
 import ipaddress
 import secrets
@@ -27,28 +28,15 @@ __all__ = ["ViewServer", "EditServer", "LOOPBACK", "check_host"]
 
 LOOPBACK = "127.0.0.1"
 
-_PAGE = """<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<link rel="icon" href="data:,">
-<title>{title}</title>
-<style>html, body {{ margin: 0; height: 100%; background: #fff; }} #bsolid {{ position: fixed; inset: 0; }}</style>
-</head>
-<body>
-<div id="bsolid"></div>
-<script type="module">
+#: The view page's scripts: the module, then the model fetched beside it.
+_VIEW_SCRIPT = """<script type="module">
 import "./bsolid-viewer.js";
-const data = fetch("model.bsv", {{ cache: "no-store" }}).then((r) => {{
-  if (!r.ok) throw new Error(`the model did not load: HTTP ${{r.status}}`);
+const data = fetch("model.bsv", { cache: "no-store" }).then((r) => {
+  if (!r.ok) throw new Error(`the model did not load: HTTP ${r.status}`);
   return r.arrayBuffer();
-}});
-globalThis.bsolidViewer.mount(document.getElementById("bsolid"), {{ data }});
-</script>
-</body>
-</html>
-"""
+});
+globalThis.bsolidViewer.mount(document.getElementById("bsolid"), { data });
+</script>"""
 
 _HEADERS = {
     "Cache-Control": "no-store",
@@ -100,9 +88,7 @@ class ViewServer:
         self.blob = bytes(blob)
         self.token = secrets.token_urlsafe(24)
         self.js = viewer.bundle().encode("utf-8")
-        import html
-
-        self.page = _PAGE.format(title=html.escape(title)).encode("utf-8")
+        self.page = viewer.page(title, _VIEW_SCRIPT).encode("utf-8")
         self._runner = None
 
     @classmethod
@@ -196,27 +182,14 @@ class ViewServer:
             pass
 
 
-_EDIT_PAGE = """<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<link rel="icon" href="data:,">
-<title>{title}</title>
-<style>html, body {{ margin: 0; height: 100%; background: #fff; }} #bsolid {{ position: fixed; inset: 0; }}</style>
-</head>
-<body>
-<div id="bsolid"></div>
-<script type="module">
+#: The edit page's scripts: the module and the edit channel beside it.
+_EDIT_SCRIPT = """<script type="module">
 import "./bsolid-viewer.js";
 const v = globalThis.bsolidViewer;
 const url = new URL("ws", location.href);
 url.protocol = url.protocol === "https:" ? "wss:" : "ws:";
 globalThis.bsolidView = await v.edit(document.getElementById("bsolid"), v.websocketHost(url.href));
-</script>
-</body>
-</html>
-"""
+</script>"""
 
 
 class EditServer(ViewServer):
@@ -232,10 +205,10 @@ class EditServer(ViewServer):
 
     def __init__(self, session, *, host=None, port=0, allow_remote=False, title="bsolid edit"):
         super().__init__(session.blob(), host=host, port=port, allow_remote=allow_remote, title=title)
-        import html
+        from .. import viewer
 
         self.session = session
-        self.page = _EDIT_PAGE.format(title=html.escape(title)).encode("utf-8")
+        self.page = viewer.page(title, _EDIT_SCRIPT).encode("utf-8")
         self.applied = 0  # edits applied (for tests and the load test)
         self.timings = []  # seconds per applied message, model and geometry (the last 1000; benchmarks/editor.py)
         self._sockets = set()
@@ -289,33 +262,52 @@ class EditServer(ViewServer):
 
         from .edit import EditError
 
-        queue = asyncio.Queue()
+        # the messages read but not yet applied, parsed: ("msg", data),
+        # ("error", text) or None when the socket closed
+        pending = collections.deque()
+        arrived = asyncio.Event()
+
+        def parsed(msg):
+            if msg.type in (WSMsgType.CLOSE, WSMsgType.CLOSING, WSMsgType.CLOSED, WSMsgType.ERROR):
+                return None  # closed, or a message above the size limit (aiohttp closes with 1009)
+            if msg.type != WSMsgType.TEXT:
+                return ("error", "messages must be JSON text")
+            try:
+                return ("msg", json.loads(msg.data))
+            except ValueError as exc:
+                return ("error", f"not JSON: {exc}")
+
+        def is_preview(item):
+            return (item is not None and item[0] == "msg" and isinstance(item[1], dict) and item[1].get("op") == "move"
+                    and item[1].get("final") is False)
 
         async def reader():
             async for msg in sock:
-                await queue.put(msg)
-            await queue.put(None)
+                pending.append(parsed(msg))
+                arrived.set()
+                if pending[-1] is None:
+                    return
+            pending.append(None)
+            arrived.set()
 
         task = asyncio.ensure_future(reader())
         loop = asyncio.get_running_loop()
         try:
             while True:
-                msg = await queue.get()
-                if msg is None or msg.type in (WSMsgType.CLOSE, WSMsgType.CLOSING, WSMsgType.CLOSED, WSMsgType.ERROR):
-                    break  # closed, or a message above the size limit (aiohttp closes with 1009)
-                if msg.type != WSMsgType.TEXT:
-                    await sock.send_str(json.dumps({"type": "error", "seq": None, "message": "messages must be JSON text"}))
+                if not pending:
+                    arrived.clear()
+                    await arrived.wait()
+                item = pending.popleft()
+                if item is None:
+                    break
+                if item[0] == "error":
+                    await sock.send_str(json.dumps({"type": "error", "seq": None, "message": item[1]}))
                     continue
-                try:
-                    data = json.loads(msg.data)
-                except ValueError as exc:
-                    await sock.send_str(json.dumps({"type": "error", "seq": None, "message": f"not JSON: {exc}"}))
+                data = item[1]
+                # a drag's preview overtaken by a later move is skipped
+                if is_preview(item) and pending and pending[0] is not None and pending[0][0] == "msg" \
+                        and isinstance(pending[0][1], dict) and pending[0][1].get("op") == "move":
                     continue
-                # a drag's preview overtaken by a later message of the same drag is skipped
-                if isinstance(data, dict) and data.get("op") == "move" and data.get("final") is False and not queue.empty():
-                    nxt = queue._queue[0]
-                    if nxt is not None and nxt.type == WSMsgType.TEXT and '"move"' in nxt.data:
-                        continue
                 seq = data.get("seq") if isinstance(data, dict) else None
                 try:
                     state, blob = await loop.run_in_executor(None, self._apply, data)
@@ -328,7 +320,7 @@ class EditServer(ViewServer):
                 if blob is not None:
                     await sock.send_bytes(struct.pack("<I", state["seq"] & 0xFFFFFFFF) + blob)
                 await sock.send_str(json.dumps(state))
-                if data.get("op") in ("save", "save_as", "export_mesh"):
+                if data.get("op") in ("save", "save_as", "export_mesh"):  # data is a dict: apply() accepted it
                     await sock.send_str(json.dumps({"type": "saved", "seq": state["seq"], "file": self.session.last_written}))
         finally:
             task.cancel()
