@@ -4,9 +4,14 @@ on threads or on a ``dask.distributed`` cluster, written to zarr.
 Every block is one call of the core on that block (the same kernel as the
 in-memory call), so the results equal the in-memory ones bit for bit, for
 any chunking. The spline travels to the workers by pickle (its control net,
-knots and weights: a few kilobytes for a typical solid). Parameters are
-checked before any work starts, so a parameter outside the domain is the
-same ``ValueError``, with the same message, as in memory.
+knots and weights: a few kilobytes for a typical solid). Errors are the
+in-memory ones, the same ``ValueError`` with the same message: the grid
+parameters of :func:`evaluate_grid` and :func:`jacobian_determinant_grid`
+are checked before the graph is built; the rows of :func:`evaluate` (a dask
+array, perhaps not computed yet) are checked when their block is computed,
+the row counted in the whole array. Bad chunks, a spline of the wrong kind,
+parameters of the wrong shape or dtype and a zarr path that exists are
+refused before any work starts.
 
 Needs the extra ``bsolid[dask]`` (dask[array], distributed, zarr).
 
@@ -126,6 +131,8 @@ _AT_PARAMS = re.compile(r"at params\[(\d+)")
 
 def _points_block(block, kind, spline, block_info=None):
     offset = block_info[0]["array-location"][0][0] if block_info else 0
+    if spline._NDIR == 1:
+        block = block[:, 0]  # a curve's (k,) parameters: (k, dim) points
     try:
         if kind == "evaluate":
             return spline.evaluate(block)
@@ -137,29 +144,68 @@ def _points_block(block, kind, spline, block_info=None):
 
 
 def evaluate(spline, params, chunks=None):
-    """The spline at rows of parameters: ``params`` a dask array (or array
-    like) of shape (N, ndir), chunked by rows (``chunks`` rows per block, or
-    the array's own chunks); a lazy (N, dim) dask array. A parameter outside
-    the domain raises, when computed, the in-memory ``ValueError`` with the
-    same message (the row counted in the whole array)."""
+    """The spline at rows of parameters, a lazy (N, dim) dask array.
+
+    ``params`` is a dask array (or array like) of float64 of shape (N, ndir);
+    for a curve also (N,), as ``curve.evaluate`` takes it. ``chunks`` counts
+    rows only (the ndir columns are always one block): a positive integer
+    (rows per block) or a tuple of positive row sizes that sums to N; None
+    keeps a dask array's own row blocks (``"auto"`` for an array like). A
+    tuple is always row sizes, so dask's ``(rows, ncols)`` is refused with a
+    message saying to pass the rows alone (unless it sums to N, when it is
+    two blocks of rows). Bad chunks, dtype or shape are refused before any
+    work starts.
+
+    Each block is ``spline.evaluate`` on its rows, so the result equals the
+    in-memory one bit for bit. A parameter outside the domain (or not
+    finite) raises, when its block is computed, the in-memory ``ValueError``
+    with the same message (the row counted in the whole array)."""
     da = _da("bsolid.dask.evaluate")
     _spline(spline)
     p = _rows(da, spline, params, chunks)
     return p.map_blocks(_points_block, "evaluate", spline=spline, chunks=(p.chunks[0], (spline.dim,)), dtype=np.float64)
 
 
+def _positive(x):
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool) and x >= 1
+
+
+def _row_chunks(chunks, n, ncols):
+    """The rule for the rows of :func:`evaluate`: a positive integer or a
+    tuple of positive row sizes that sums to ``n``; the sizes as a tuple."""
+    if _positive(chunks):
+        return _chunk_sizes(int(chunks), (n,))[0]
+    seq = isinstance(chunks, (list, tuple))
+    hint = ""
+    last = chunks[-1] if seq and len(chunks) == 2 else None
+    if (_positive(last) and last == ncols) or (isinstance(last, (list, tuple)) and list(last) == [ncols]):
+        hint = (f"; chunks counts rows only (the {ncols} columns are always one block), "
+                f"so for dask's (rows, columns) pass the rows alone: chunks={chunks[0]!r}")
+    if seq and chunks and all(_positive(x) for x in chunks):
+        if sum(chunks) == n:
+            return tuple(int(x) for x in chunks)
+        raise ValueError(f"chunks must sum to the number of rows {n}, got {tuple(chunks)} (sum {sum(chunks)}){hint}")
+    raise ValueError(f"chunks must be a positive integer (rows per block) or a tuple of positive row sizes "
+                     f"summing to the number of rows {n}, got {chunks!r}{hint}")
+
+
 def _rows(da, spline, params, chunks):
     nd = spline._NDIR
-    if not isinstance(params, da.Array):
-        params = da.from_array(as_float_array(params, "params"), chunks=chunks or "auto")
-    elif params.dtype != np.float64:
-        raise ValueError(f"params must be a float64 dask array, got dtype {params.dtype}")
+    if isinstance(params, da.Array):
+        if params.dtype != np.float64:
+            raise ValueError(f"params must be a float64 dask array, got dtype {params.dtype}")
+    else:
+        params = as_float_array(params, "params")
+    shape = params.shape
+    if nd == 1 and params.ndim == 1:
+        params = params[:, None]  # a curve's (N,) parameters, as in memory
     if params.ndim != 2 or params.shape[1] != nd:
-        raise ValueError(f"params must have shape (N, {nd}) for a {type(spline).__name__}, got shape {params.shape}")
-    if chunks is not None:
-        rows = _chunk_sizes([chunks, nd], params.shape, "chunks")[0]
-        params = params.rechunk((rows, nd))
-    return params.rechunk({1: -1})
+        also = " or (N,)" if nd == 1 else ""
+        raise ValueError(f"params must have shape (N, {nd}){also} for a {type(spline).__name__}, got shape {shape}")
+    rows = None if chunks is None else _row_chunks(chunks, params.shape[0], nd)
+    if not isinstance(params, da.Array):
+        return da.from_array(params, chunks=("auto" if rows is None else rows, -1))
+    return params.rechunk({1: -1} if rows is None else (rows, -1))
 
 
 def _det_block(gu, gv, gw, solid):
@@ -172,7 +218,10 @@ def jacobian_determinant_grid(solid, u, v, w, *, chunks):
     """``det J`` of a solid on the tensor grid of ``u``, ``v``, ``w``, a lazy
     (len(u), len(v), len(w)) dask array: the validity of a solid too large to
     sample in memory. Each block is ``solid.jacobian_determinant`` on its
-    points, so it equals the in-memory values bit for bit."""
+    points, so it equals the in-memory values bit for bit. Bad chunks and a
+    grid parameter outside the domain (or not finite) are refused before the
+    graph is built, the latter with the ``ValueError`` and message of
+    ``solid.evaluate_grid(u, v, w)``."""
     da = _da("bsolid.dask.jacobian_determinant_grid")
     _spline(solid, (BSplineSolid,), "solid")
     arrs = solid._grid_arrays((u, v, w))
