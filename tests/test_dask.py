@@ -278,6 +278,10 @@ def test_a_local_cluster_of_two_processes_gives_the_same_bits(tmp_path):
         path = tmp_path / "cluster.zarr"
         bd.to_zarr(bd.evaluate_grid(s, g, g, g, chunks=(5, 19, 7)), path)
         assert np.asarray(zarr.open(str(path), mode="r")).tobytes() == s.evaluate_grid(g, g, g).tobytes()
+        # voxels, irregular chunks: the same bits as on threads and in one block
+        vox = bd.voxelize(shapes.torus(), shape=(20, 20, 8), chunks=((7, 13), (20,), (3, 5)))
+        whole = bd.voxelize(shapes.torus(), shape=(20, 20, 8), chunks=(20, 20, 8))
+        assert client.compute(vox.occupancy).result().tobytes() == whole.occupancy.compute(scheduler="threads").tobytes()
         # a block's error: exactly the in-memory ValueError, not a worker's wrapper
         nan = x.copy()
         nan[401, 2] = np.nan

@@ -36,6 +36,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import _core
 from ._convert import as_float_array
 from ._extras import require
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface
@@ -244,67 +245,37 @@ class Voxels(NamedTuple):
     pitch: np.ndarray
 
 
-#: About this many boxes bound the solid for the test before inversion: each
-#: knot-span cell is cut into equal sub-cells (by knot insertion, the same
-#: geometry) until there are this many, and each sub-cell's control points
-#: give a box that hugs the solid more tightly the finer the cut.
+#: About this many sub-cells of the solid (the knot-span cells cut alike by
+#: knot insertion, the same geometry) give the boxes of the first test: a
+#: centre in none of them is outside, and the Newton test of a centre runs
+#: only in the sub-cells whose box holds it.
 VOXEL_BOXES = 32768
 
-
-def _cell_boxes(solid):
-    """Axis-aligned boxes that cover the solid: the box of each sub-cell's
-    control points (a NURBS piece lies in the convex hull of its control
-    points when the weights are positive). Closed directions are opened
-    first, the same geometry."""
-    s = solid.clamped()
-    cells = 1
-    spans = []
-    for d in range(3):
-        p, k = s.degree[d], np.asarray(s.knots[d])
-        spans.append([(k[i], k[i + 1]) for i in range(p, len(k) - p - 1) if k[i] < k[i + 1]])
-        cells *= len(spans[-1])
-    cut = max(1, int(round((VOXEL_BOXES / cells) ** (1 / 3))))
-    extra = {}
-    for d in range(3):
-        extra["uvw"[d]] = [a + (b - a) * m / cut for a, b in spans[d] for m in range(1, cut)]
-    if cut > 1:
-        s = s.refine(**extra)
-    pts = np.asarray(s.control_points)
-    ranges = []
-    for d in range(3):
-        p, k = s.degree[d], np.asarray(s.knots[d])
-        ranges.append([(i - p, i + 1) for i in range(p, len(k) - p - 1) if k[i] < k[i + 1]])
-    lo, hi = [], []
-    for a0, a1 in ranges[0]:
-        for b0, b1 in ranges[1]:
-            q = pts[a0:a1, b0:b1].reshape(a1 - a0, b1 - b0, -1, 3)
-            for c0, c1 in ranges[2]:
-                box = q[:, :, c0:c1].reshape(-1, 3)
-                lo.append(box.min(axis=0))
-                hi.append(box.max(axis=0))
-    return np.array(lo), np.array(hi)
+# one occupancy test per (solid, pitch, tol) and process: blocks of one
+# voxelisation share it, on threads and on each worker
+_OCCUPANCY = {}
+_OCCUPANCY_KEPT = 4
 
 
-def _voxel_block(ix, iy, iz, solid, origin, pitch, lo, hi, tol):
+def _occupancy(solid, pitch, tol):
+    import pickle
+
+    key = (pickle.dumps(solid), np.asarray(pitch, dtype=float).tobytes(), tol)
+    occ = _OCCUPANCY.get(key)
+    if occ is None:
+        occ = _core.Occupancy(solid._s, [float(h) for h in pitch], tol, VOXEL_BOXES)
+        while len(_OCCUPANCY) >= _OCCUPANCY_KEPT:
+            _OCCUPANCY.pop(next(iter(_OCCUPANCY)))
+        _OCCUPANCY[key] = occ
+    return occ
+
+
+def _voxel_block(ix, iy, iz, solid, origin, pitch, tol):
     shape = (len(ix), len(iy), len(iz))
-    out = np.zeros(shape, dtype=bool)
     if 0 in shape:
-        return out
-    # the box test first: each box marks the voxels whose centres it holds
-    # (index ranges on the regular grid), and only those are inverted
-    first = np.array([ix[0], iy[0], iz[0]])
-    a = np.ceil((lo - origin) / pitch).astype(np.int64) - first
-    b = np.floor((hi - origin) / pitch).astype(np.int64) - first
-    a = np.maximum(a, 0)
-    b = np.minimum(b, np.array(shape) - 1)
-    near = np.zeros(shape, dtype=bool)
-    for (a0, a1, a2), (b0, b1, b2) in zip(a, b):
-        if a0 <= b0 and a1 <= b1 and a2 <= b2:
-            near[a0:b0 + 1, a1:b1 + 1, a2:b2 + 1] = True
-    idx = np.nonzero(near)
-    if len(idx[0]):
-        pts = origin + np.stack([ix[idx[0]], iy[idx[1]], iz[idx[2]]], axis=-1) * pitch
-        out[idx] = solid.invert(pts, tol).converged
+        return np.zeros(shape, dtype=bool)
+    first = [int(ix[0]), int(iy[0]), int(iz[0])]
+    out, _ = _occupancy(solid, pitch, tol).classify([float(x) for x in origin], first, list(shape))
     return out
 
 
@@ -312,11 +283,24 @@ def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
     """Occupancy of the solid on a world-space grid of voxel centres over its
     control net's bounding box: ``pitch`` (one size, or one per axis) or
     ``shape`` (the number of voxels per axis), one of them. A voxel is inside
-    when the inversion of its centre converges (the parameters are always in
-    the domain); only centres inside the box of some sub-cell's control points
-    are inverted (the knot-span cells cut by knot insertion into about
-    :data:`VOXEL_BOXES` sub-cells). Returns :class:`Voxels` with a lazy
-    boolean array."""
+    when an inversion of its centre converges (to ``tol``, the inversion's
+    default when None) at parameters in the domain, as
+    ``solid.invert(centres, tol).converged`` says, found without inverting
+    most centres (the core's ``voxel`` module, docs/scale.md "Voxelising"):
+
+    - a centre in no box of the solid's sub-cells (about :data:`VOXEL_BOXES`)
+      is outside;
+    - when the solid does not fold (its validity report is valid or
+      left-handed), a box of voxels that meets no box of the boundary's
+      patches (about two voxels across) takes the occupancy of one of its
+      centres: inside the solid, or outside, throughout;
+    - the other centres, those within a few voxels of the boundary, are
+      tested one by one: Newton's method in the sub-cells whose box holds
+      the centre, and the general inversion for a centre none of them
+      settles.
+
+    Returns :class:`Voxels` with a lazy boolean array; each block is one
+    call of the core."""
     da = _da("bsolid.dask.voxelize")
     _spline(solid, (BSplineSolid,), "solid")
     if solid.dim != 3:
@@ -327,24 +311,30 @@ def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
     box_lo, box_hi = pts.min(axis=0), pts.max(axis=0)
     extent = box_hi - box_lo
     if shape is not None:
-        n = np.broadcast_to(np.asarray(shape, dtype=object), (3,))
-        if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1 for v in n):
+        n = np.asarray(shape, dtype=object).ravel()
+        n = np.repeat(n, 3) if n.size == 1 else n
+        if n.size != 3 or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1 for v in n):
             raise ValueError(f"shape must be a positive integer or 3 of them, got {shape!r}")
         n = np.array([int(v) for v in n])
         step = np.where(extent > 0, extent / n, 1.0)
     else:
-        step = np.broadcast_to(as_float_array(pitch, "pitch"), (3,)).astype(float)
-        if not (np.isfinite(step).all() and (step > 0).all()):
-            raise ValueError(f"pitch must be positive and finite, got {pitch!r}")
+        step = as_float_array(pitch, "pitch").astype(float).ravel()
+        step = np.repeat(step, 3) if step.size == 1 else step
+        if step.size != 3 or not (np.isfinite(step).all() and (step > 0).all()):
+            raise ValueError(f"pitch must be positive and finite, one value or 3, got {pitch!r}")
         n = np.maximum(1, np.ceil(extent / step).astype(np.int64))
     sizes = _chunk_sizes(chunks, [int(v) for v in n])
     origin = box_lo + step / 2
-    lo, hi = _cell_boxes(solid)
+    if tol is not None:
+        tol = float(as_float_array(tol, "tol"))
+        if not (np.isfinite(tol) and tol > 0):
+            raise ValueError(f"tol must be positive and finite, got {tol!r}")
+    _occupancy(solid, step, tol)  # its errors now, before any block
     args = []
     for d in range(3):
         args += [da.arange(int(n[d]), chunks=(sizes[d],)), "ijk"[d]]
     occ = _blockwise(da, _voxel_block, "ijk", *args, dtype=bool, solid=solid, origin=origin, pitch=step,
-                       lo=lo, hi=hi, tol=tol, concatenate=True)
+                     tol=tol, concatenate=True)
     return Voxels(occ, origin, step)
 
 

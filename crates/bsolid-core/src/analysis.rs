@@ -584,7 +584,7 @@ const STARTS: usize = 6;
 
 /// The start grid of [`TensorSpline::invert`] and what the iteration needs
 /// of the solid.
-struct Starts {
+pub(crate) struct Starts {
     axes: [Vec<f64>; 3],
     samples: Vec<f64>,
     dom: [(f64, f64); 3],
@@ -595,7 +595,7 @@ struct Starts {
 }
 
 impl Starts {
-    fn new(s: &TensorSpline) -> Result<Self> {
+    pub(crate) fn new(s: &TensorSpline) -> Result<Self> {
         let dirs = &s.dirs;
         let spans = |d: usize| {
             let dir = &dirs[d];
@@ -667,7 +667,7 @@ impl Starts {
         ]
     }
 
-    fn invert_one(&self, s: &TensorSpline, p: [f64; 3], tol: f64) -> Inversion {
+    pub(crate) fn invert_one(&self, s: &TensorSpline, p: [f64; 3], tol: f64) -> Inversion {
         // one power of two for the point and the net, so that no difference
         // (nor its square) overflows
         let big = p.iter().fold(self.size, |m, &x| m.max(x.abs()));

@@ -30,6 +30,7 @@ mod refine;
 pub mod shapes;
 pub mod simd;
 pub mod tensor;
+pub mod voxel;
 
 pub use error::{Dir, Error, Result};
 pub use tensor::{Direction, SplineInput, TensorSpline};

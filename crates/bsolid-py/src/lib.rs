@@ -948,9 +948,58 @@ fn max_bytes() -> usize {
     bsolid_core::limits::max_bytes()
 }
 
+/// The occupancy test of a solid on grids of one pitch
+/// (`bsolid_core::voxel::Occupancy`).
+#[pyclass(frozen, module = "bsolid._core", name = "Occupancy")]
+struct PyOccupancy {
+    inner: bsolid_core::voxel::Occupancy,
+}
+
+#[pymethods]
+impl PyOccupancy {
+    #[new]
+    #[pyo3(signature = (solid, pitch, tol=None, cell_boxes=None))]
+    fn new(
+        py: Python<'_>,
+        solid: &Bound<'_, PyTensorSpline>,
+        pitch: [f64; 3],
+        tol: Option<f64>,
+        cell_boxes: Option<usize>,
+    ) -> PyResult<Self> {
+        let s = &solid.get().inner;
+        let tol = tol.unwrap_or_else(|| s.default_invert_tol());
+        let cells = cell_boxes.unwrap_or(bsolid_core::voxel::CELL_BOXES);
+        py.detach(|| bsolid_core::voxel::Occupancy::new(s, pitch, tol, cells))
+            .map(|inner| Self { inner })
+            .map_err(value_error)
+    }
+    /// `(sub-cells, boundary patches, regions)`.
+    #[getter]
+    fn summary(&self) -> (usize, usize, bool) {
+        self.inner.summary()
+    }
+    /// The occupancy of `origin + (start + i) * pitch` over `shape` and
+    /// `(tested, inverted, regions)`.
+    #[allow(clippy::type_complexity)]
+    fn classify<'py>(
+        &self,
+        py: Python<'py>,
+        origin: [f64; 3],
+        start: [usize; 3],
+        shape: [usize; 3],
+    ) -> PyResult<(Bound<'py, PyArrayDyn<bool>>, (usize, usize, usize))> {
+        let (occ, st) = py
+            .detach(|| self.inner.classify(origin, start, shape))
+            .map_err(value_error)?;
+        let a = occ.into_pyarray(py).reshape(shape.to_vec())?;
+        Ok((a, (st.tested, st.inverted, st.regions)))
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTensorSpline>()?;
+    m.add_class::<PyOccupancy>()?;
     let _ = MAIN_THREAD.set(std::thread::current().id());
     bsolid_core::limits::set_interrupt_hook(interrupted);
     m.add_function(wrap_pyfunction!(set_max_bytes, m)?)?;
