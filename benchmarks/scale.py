@@ -4,6 +4,11 @@ kernel's rate and the disk's write rate measured in the same run; peak
 memory of each job measured in a child process (VmHWM).
 
     .venv/bin/python benchmarks/scale.py [N] [CHUNK] [DIR]
+    .venv/bin/python benchmarks/scale.py voxels [N] [CHUNK] [DIR]
+
+The second form voxelises the default torus on an N^3 grid (``bsolid.dask.voxelize``,
+zarr with its default codec), with its time and peak memory, and against it
+the general inversion of every centre, timed on a sample of the centres.
 """
 
 import json
@@ -34,6 +39,32 @@ elif job == "disk":
             a.tofile(f)
         f.flush(); os.fsync(f.fileno())
     pts = max(1, n // chunk) * chunk * n * n
+elif job == "voxels":
+    import dask, zarr
+    import bsolid.dask as bd
+    from bsolid import shapes
+    t = shapes.torus()
+    vox = bd.voxelize(t, shape=n, chunks=chunk)
+    with dask.config.set(scheduler="threads", num_workers=2):
+        bd.to_zarr(vox.occupancy, path, overwrite=True)
+    pts = n ** 3
+    dt_job = time.perf_counter() - t0
+    with open("/proc/self/status") as f:
+        hwm_job = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
+    import dask.array as da
+    inside = float(da.from_zarr(path).mean().compute())   # after the peak is read: chunk by chunk
+elif job == "invert":
+    from bsolid import shapes
+    import bsolid.dask as bd
+    t = shapes.torus()
+    vox = bd.voxelize(t, shape=n, chunks=chunk)
+    rng = np.random.default_rng(0)
+    k = 20000
+    idx = rng.integers(0, n, size=(k, 3))
+    c = vox.origin + idx * vox.pitch
+    t0 = time.perf_counter()
+    t.invert(c)
+    pts = k
 else:
     import dask, zarr
     import bsolid.dask as bd
@@ -44,7 +75,10 @@ else:
 dt = time.perf_counter() - t0
 with open("/proc/self/status") as f:
     hwm = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
-print(json.dumps({{"job": job, "points": pts, "seconds": dt, "rate": pts / dt, "peak_bytes": hwm}}))
+if job == "voxels":
+    dt, hwm = dt_job, hwm_job
+extra = {{"inside": inside}} if job == "voxels" else {{}}
+print(json.dumps({{"job": job, "points": pts, "seconds": dt, "rate": pts / dt, "peak_bytes": hwm, **extra}}))
 """
 
 
@@ -54,7 +88,23 @@ def child(n, chunk, path, job):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def voxels(argv):
+    n = int(argv[2]) if len(argv) > 2 else 400
+    chunk = int(argv[3]) if len(argv) > 3 else 100
+    where = argv[4] if len(argv) > 4 else tempfile.mkdtemp(prefix="bsolid-voxels-")
+    v = child(n, chunk, os.path.join(where, "voxels.zarr"), "voxels")
+    i = child(n, chunk, "", "invert")
+    print(f"torus voxelised on a {n}^3 grid ({n ** 3 / 1e6:.1f} M voxels), chunks {chunk}^3, 2 threads, to zarr")
+    print(f"  voxelize: {v['seconds']:7.2f} s, {v['rate'] / 1e6:6.2f} M voxels/s, peak {v['peak_bytes'] / 1e6:6.1f} MB, "
+          f"{100 * v['inside']:.1f} % inside")
+    every = n ** 3 / i["rate"]
+    print(f"  the general inversion of every centre: {i['rate'] / 1e3:.1f} k points/s (on {i['points']} random centres), "
+          f"so {every:.0f} s for the grid: {every / v['seconds']:.0f} x the time")
+
+
 def main(argv):
+    if len(argv) > 1 and argv[1] == "voxels":
+        return voxels(argv)
     n = int(argv[1]) if len(argv) > 1 else 400
     chunk = int(argv[2]) if len(argv) > 2 else 100
     where = argv[3] if len(argv) > 3 else tempfile.mkdtemp(prefix="bsolid-scale-")
