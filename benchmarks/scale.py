@@ -1,7 +1,9 @@
 """Scale (docs/scale.md): an N^3 grid of the 20^3 cubic NURBS solid of
 benchmarks/run.py written to zarr with bsolid.dask, against the in-memory
 kernel's rate and the disk's write rate measured in the same run; peak
-memory of each job measured in a child process (VmHWM).
+memory of each job measured in a child process (VmHWM); also the same grid
+with ``out=`` into a memmapped .npy file, and to zarr on a LocalCluster of 2
+worker processes (the peak is the larger worker's).
 
     .venv/bin/python benchmarks/scale.py [N] [CHUNK] [DIR]
     .venv/bin/python benchmarks/scale.py voxels [N] [CHUNK] [DIR]
@@ -39,6 +41,28 @@ elif job == "disk":
             a.tofile(f)
         f.flush(); os.fsync(f.fileno())
     pts = max(1, n // chunk) * chunk * n * n
+elif job == "memmap":
+    out = np.lib.format.open_memmap(path, mode="w+", dtype=np.float64, shape=(n, n, n, 3))
+    s.evaluate_grid(g, g, g, out=out)             # slab by slab into the file's pages
+    out.flush()
+    pts = n ** 3
+elif job == "distributed":
+    import dask, zarr, distributed
+    import bsolid.dask as bd
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        t0 = time.perf_counter()
+        X = bd.evaluate_grid(s, g, g, g, chunks=chunk)
+        bd.to_zarr(X, path, overwrite=True, compressors=None)
+        pts = n ** 3
+        dt_job = time.perf_counter() - t0
+        def peak():
+            with open("/proc/self/status") as f:
+                return [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
+        workers = client.run(peak)
+    with open("/proc/self/status") as f:
+        client_hwm = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
+    hwm_job = max(workers.values())
 elif job == "voxels":
     import dask, zarr
     import bsolid.dask as bd
@@ -75,9 +99,9 @@ else:
 dt = time.perf_counter() - t0
 with open("/proc/self/status") as f:
     hwm = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
-if job == "voxels":
+if job in ("voxels", "distributed"):
     dt, hwm = dt_job, hwm_job
-extra = {{"inside": inside}} if job == "voxels" else {{}}
+extra = {{"inside": inside}} if job == "voxels" else {{"client_peak_bytes": client_hwm}} if job == "distributed" else {{}}
 print(json.dumps({{"job": job, "points": pts, "seconds": dt, "rate": pts / dt, "peak_bytes": hwm, **extra}}))
 """
 
@@ -108,11 +132,13 @@ def main(argv):
     n = int(argv[1]) if len(argv) > 1 else 400
     chunk = int(argv[2]) if len(argv) > 2 else 100
     where = argv[3] if len(argv) > 3 else tempfile.mkdtemp(prefix="bsolid-scale-")
-    res = {job: child(n, chunk, os.path.join(where, f"{job}.out"), job) for job in ("memory", "disk", "zarr")}
+    res = {job: child(n, chunk, os.path.join(where, f"{job}.out"), job)
+           for job in ("memory", "disk", "zarr", "memmap", "distributed")}
     out_bytes = n ** 3 * 3 * 8
     print(f"{n}^3 grid ({out_bytes / 1e9:.2f} GB of float64), chunks {chunk}^3, 2 threads")
     for job, r in res.items():
-        print(f"  {job:6s}: {r['rate'] / 1e6:8.1f} M points/s, {r['seconds']:7.2f} s, peak {r['peak_bytes'] / 1e6:8.1f} MB")
+        who = " (per worker; the client's {:.1f} MB)".format(r["client_peak_bytes"] / 1e6) if job == "distributed" else ""
+        print(f"  {job:11s}: {r['rate'] / 1e6:8.1f} M points/s, {r['seconds']:7.2f} s, peak {r['peak_bytes'] / 1e6:8.1f} MB{who}")
     slower = min(res["memory"]["rate"], res["disk"]["rate"])
     print(f"  zarr at {slower / res['zarr']['rate']:.2f} x the time of the slower of the kernel and the disk")
 
