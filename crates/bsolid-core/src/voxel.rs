@@ -820,4 +820,92 @@ mod tests {
         assert!(stats.regions > 0);
         assert!(got.iter().any(|&v| v) && got.iter().any(|&v| !v));
     }
+
+    /// A folded solid takes no regions; every centre the inversion finds
+    /// inside is inside here too (Newton in the sub-cells can find more
+    /// preimages than the closest-point search).
+    #[test]
+    fn a_folded_solid_tests_centres_one_by_one() {
+        // a 4^3 grid of the unit cube, quadratic, one inner point pushed
+        // beyond its neighbours: det J changes sign
+        let n = 4;
+        let mut pts = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    pts.extend([i, j, k].map(|x| x as f64 / 3.0));
+                }
+            }
+        }
+        pts[(n + 1) * n * 3 + 3] = 1.4; // point (1, 1, 1), its x
+        let s = TensorSpline::new(crate::SplineInput {
+            ndir: 3,
+            control_shape: &[n, n, n, 3],
+            control_points: &pts,
+            weights: None,
+            degree: &[Some(2); 3],
+            knots: &[None, None, None],
+            closed: &[false; 3],
+        })
+        .expect("solid");
+        let v = s.validity(4).expect("validity");
+        assert!(!v.valid);
+        let pitch = [0.1, 0.1, 0.1];
+        let origin = [-0.05, -0.05, -0.05];
+        let n = [12usize, 12, 12];
+        let occ = Occupancy::new(&s, pitch, s.default_invert_tol(), 4096).expect("occupancy");
+        assert!(!occ.summary().2);
+        let (got, stats) = occ.classify(origin, [0, 0, 0], n).expect("classify");
+        assert_eq!(stats.regions, 0);
+        let mut pts = Vec::new();
+        for i in 0..n[0] {
+            for j in 0..n[1] {
+                for k in 0..n[2] {
+                    pts.extend([
+                        origin[0] + i as f64 * 0.2,
+                        origin[1] + j as f64 * 0.2,
+                        origin[2] + k as f64 * 0.2,
+                    ]);
+                }
+            }
+        }
+        let inv = s.invert(&pts, s.default_invert_tol()).expect("invert");
+        for (g, w) in got.iter().zip(&inv) {
+            assert!(*g || !w.converged);
+        }
+        assert!(got.iter().any(|&g| g) && got.iter().any(|&g| !g));
+    }
+
+    /// Bad input is an error naming the parameter, never a panic.
+    #[test]
+    fn bad_input_is_an_error() {
+        let t = torus();
+        let tol = t.default_invert_tol();
+        for (pitch, tol, name) in [
+            ([0.1, 0.0, 0.1], tol, "pitch"),
+            ([0.1, f64::NAN, 0.1], tol, "pitch"),
+            ([0.1, 0.1, f64::INFINITY], tol, "pitch"),
+            ([0.1, 0.1, 0.1], 0.0, "tol"),
+            ([0.1, 0.1, 0.1], f64::NAN, "tol"),
+        ] {
+            let e = Occupancy::new(&t, pitch, tol, CELL_BOXES).expect_err("refused");
+            assert!(e.to_string().contains(name), "{e}");
+        }
+        let face = t.iso(0, 0.5).expect("face");
+        let e = Occupancy::new(&face, [0.1; 3], tol, CELL_BOXES).expect_err("a surface");
+        assert!(e.to_string().contains("solid"), "{e}");
+        let occ = Occupancy::new(&t, [0.5; 3], tol, 64).expect("occupancy");
+        let e = occ
+            .classify([f64::NAN, 0.0, 0.0], [0; 3], [2; 3])
+            .expect_err("origin");
+        assert!(e.to_string().contains("origin"), "{e}");
+        // an empty grid, and one far from the solid
+        assert!(occ
+            .classify([0.0; 3], [0; 3], [0, 3, 3])
+            .expect("empty")
+            .0
+            .is_empty());
+        let (far, stats) = occ.classify([50.0, 0.0, 0.0], [0; 3], [3; 3]).expect("far");
+        assert!(far.iter().all(|&v| !v) && stats.tested == 0);
+    }
 }
