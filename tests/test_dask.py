@@ -292,3 +292,59 @@ def test_a_local_cluster_of_two_processes_gives_the_same_bits(tmp_path):
                 client.compute(bd.evaluate(s, da.from_array(P, chunks=(128, 3)))).result()
             assert type(got.value) is ValueError
             assert str(got.value) == str(want.value)
+
+
+class _Counting:
+    """Stands in for a spline's core object and counts the calls into it."""
+
+    def __init__(self, core):
+        self._core, self.calls = core, []
+
+    def __getattr__(self, name):
+        value = getattr(self._core, name)
+        if callable(value):
+            def call(*a, **k):
+                self.calls.append(name)
+                return value(*a, **k)
+            return call
+        return value
+
+
+@pytest.mark.parametrize("job", ["grid", "deriv", "det", "points", "voxels"])
+def test_each_block_calls_the_core_once(job):
+    s = shapes.torus()
+    g = np.linspace(0, 1, 12)
+    x = np.random.default_rng(5).uniform(size=(90, 3))
+    if job == "grid":
+        X, blocks = bd.evaluate_grid(s, g, g, g, chunks=(5, 12, 7)), 3 * 2
+    elif job == "deriv":
+        X, blocks = bd.evaluate_grid(s, g, g, g, chunks=(5, 12, 7), deriv=(0, 1, 0)), 3 * 2
+    elif job == "det":
+        X, blocks = bd.jacobian_determinant_grid(s, g, g, g, chunks=(12, 4, 12)), 3
+    elif job == "points":
+        X, blocks = bd.evaluate(s, x, chunks=20), 5
+    else:
+        X = bd.voxelize(s, shape=(12, 12, 6), chunks=(6, 12, 3)).occupancy
+        blocks = 4
+    counting = []
+    if job == "voxels":
+        real = bd._occupancy
+
+        def occupancy(*a):
+            c = _Counting(real(*a))
+            counting.append(c)
+            return c
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(bd, "_occupancy", occupancy)
+            X.compute(scheduler="sync")
+        calls = [n for c in counting for n in c.calls]
+    else:
+        c = _Counting(s._s)
+        object.__setattr__(s, "_s", c)
+        try:
+            X.compute(scheduler="sync")
+        finally:
+            object.__setattr__(s, "_s", c._core)
+        calls = [n for n in c.calls if n not in ("ndir", "dim")]
+    assert len(calls) == blocks, calls
+    assert len(set(calls)) == 1, calls  # one entry point of the core, once per block
