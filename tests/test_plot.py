@@ -197,3 +197,74 @@ def test_pyvista_backend_names_its_extra_when_missing(tmp_path, monkeypatch):
 def test_picture_sizes_are_checked_before_rendering(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+def _field_faces(scene):
+    bars = []
+    faces, _, _ = scene._primitives(bars)
+    return faces, bars
+
+
+def test_a_field_colours_each_face_by_its_vertices_mean_value():
+    import matplotlib as mpl
+
+    # det J of a box is constant; of the twisted-free example it varies
+    box = shapes.box((2.0, 1.0, 0.5))
+    faces, bars = _field_faces(plot.Scene().add(box, field="det_J", colormap="plasma"))
+    (label, lo, hi, cmap), = bars
+    assert label == "det J" and cmap == "plasma"
+    assert lo == pytest.approx(1.0, rel=1e-12) and hi == pytest.approx(1.0, rel=1e-12)
+    # a callable of the points: each face the colour of its centroid's z (z is
+    # linear on the flat faces, so the mean of the vertices is exact)
+    faces, bars = _field_faces(plot.Scene().add(box, field=lambda p: p[:, 2], knot_lines=False))
+    (label, lo, hi, cmap), = bars
+    assert label == "field" and (lo, hi) == pytest.approx((0.0, 0.5))
+    viridis = mpl.colormaps["viridis"]
+    for F, c, _ in faces:
+        assert c.shape == (len(F), 4)
+        want = viridis((F[:, :, 2].mean(axis=1) - lo) / (hi - lo))
+        assert np.allclose(c, want, atol=1e-12)
+    # meshes: point data by name, an array, a callable; hex cells too
+    m = paper.first_example().mesh(6)
+    for field in ("det_J", m.point_data["det_J"], lambda p: np.linalg.norm(p, axis=1)):
+        for cells in (False, True):
+            faces, bars = _field_faces(plot.Scene().add(m, field=field, cells=cells))
+            assert len(bars) == 1 and all(np.ndim(c) == 2 for F, c, _ in faces)
+    faces, bars = _field_faces(plot.Scene().add(paper.random_surface(), field=lambda p: p[:, 2]))
+    assert len(bars) == 1
+    # without a field: one colour per group, no bar
+    faces, bars = _field_faces(plot.Scene().add(box))
+    assert bars == [] and all(np.ndim(c) == 1 for _, c, _ in faces)
+
+
+def test_a_field_picture_has_its_colour_bar(tmp_path):
+    s = paper.nurbs_example()
+    plain = _png(plot.Scene().add(s), tmp_path, "plain.png")
+    img = _png(plot.Scene().add(s, field="det_J"), tmp_path, "field.png")
+    assert img.shape == plain.shape
+    # the colour bar: a column right of the picture running through viridis
+    # from dark purple (bottom) to yellow (top)
+    h, w, _ = img.shape
+    col = img[:, int(w * 0.9) - 20:w].reshape(-1, 3)
+    purple = (col[:, 0] > 0.2) & (col[:, 0] < 0.35) & (col[:, 1] < 0.1) & (col[:, 2] > 0.3)
+    yellow = (col[:, 0] > 0.9) & (col[:, 1] > 0.85) & (col[:, 2] < 0.25)
+    assert purple.sum() > 50 and yellow.sum() > 50
+    assert not ((plain.reshape(-1, 3)[:, 0] > 0.9) & (plain.reshape(-1, 3)[:, 1] > 0.85) & (plain.reshape(-1, 3)[:, 2] < 0.25)).sum() > 50
+    # reproducible, and every format writes
+    again = tmp_path / "again.png"
+    plot.Scene().add(s, field="det_J").save(again)
+    assert again.read_bytes() == (tmp_path / "field.png").read_bytes()
+    for ext in ("svg", "pdf"):
+        plot.Scene().add(s, field="det_J", plot_points=6).save(tmp_path / f"x.{ext}")
+
+
+def test_bsolid_render_colours_a_picture_by_det_j(tmp_path):
+    from bsolid.cli import main
+
+    model = tmp_path / "torus.json"
+    bsolid.save(model, shapes.torus())
+    out = tmp_path / "torus.png"
+    assert main(["render", str(model), "-o", str(out), "--field", "det_J"]) == 0
+    img = mpimg.imread(out)[..., :3]
+    gold = (img[..., 0] > 0.8) & (img[..., 1] > 0.6) & (img[..., 2] < 0.45) & (img[..., 2] > 0.2)
+    assert gold.mean() < 0.01  # coloured by the field, not the solid's gold

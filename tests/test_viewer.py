@@ -99,7 +99,13 @@ def test_a_callable_field_is_evaluated_at_the_vertices():
     manifest, arrays = decode(encode(plot.Scene().add(s, field=lambda x: x[:, 2])))
     part = manifest["items"][0]["parts"][0]
     assert np.allclose(arrays[part["values"]], arrays[part["positions"]][:, 2], atol=1e-6)
-    assert manifest["fields"][0]["name"] == "<lambda>"
+    assert manifest["fields"][0]["name"] == "field"  # a lambda has no name to show
+
+    def height(x):
+        return x[:, 2]
+
+    manifest, _ = decode(encode(plot.Scene().add(s, field=height)))
+    assert manifest["fields"][0]["name"] == "height"
 
 
 def test_scene_save_html_is_atomic_and_refuses_picture_options(tmp_path):
@@ -186,7 +192,6 @@ def test_bsolid_view_bad_input_is_one_line_and_exit_2(model, tmp_path):
         sock.listen()
         port = sock.getsockname()[1]
         _fails(["view", str(model), "--no-browser", "--port", str(port)], f"cannot listen on 127.0.0.1:{port}")
-    _fails(["render", str(model), "-o", str(tmp_path / "x.png"), "--field", "det_J"], "interactive views only")
     assert sorted(os.listdir(tmp_path)) == ["bad.json"]
 
 

@@ -248,3 +248,55 @@ def _iso_lines(spline, axes, fixed, k):
             params[:, other] = t
             out.append((_lift(spline.evaluate(params)), params))
     return out
+
+
+# Point fields (Scene.add(field=...)): the still pictures and the viewer both
+# colour by these.
+
+def field_values(field, spline, params, points, det):
+    """Values of an item's ``field`` at sample points: ``"det_J"`` or a
+    callable of the points (N, 3) -> (N,)."""
+    if isinstance(field, str):
+        if field != "det_J":
+            raise ValueError(f"field must be 'det_J', a callable of points or an array of point values, got {field!r}")
+        if det is None:
+            raise ValueError("field='det_J' needs a solid in 3-D")
+        return det
+    vals = np.asarray(field(points), dtype=float)
+    if vals.shape != (len(points),):
+        raise ValueError(f"field must return one value per point, got shape {vals.shape} for {len(points)} points")
+    return vals
+
+
+def field_name(field):
+    """The label of a field's colour bar."""
+    if isinstance(field, str):
+        return "det J" if field == "det_J" else field
+    name = getattr(field, "__name__", "field") if callable(field) else "field"
+    return "field" if name.startswith("<") else name  # a lambda has no name to show
+
+
+def mesh_field(field, m):
+    """Values of ``field`` at a mesh's points: the name of its point data, a
+    callable of the points, or an array of one value per point."""
+    if isinstance(field, str):
+        if field == "det_J" and "det_J" not in m.point_data:
+            raise ValueError("field='det_J' needs a mesh with point data 'det_J' (a solid's mesh)")
+        if field not in m.point_data:
+            raise ValueError(f"field {field!r} is not in the mesh's point data {sorted(m.point_data)}")
+        vals = np.asarray(m.point_data[field], dtype=float)
+    elif callable(field):
+        vals = np.asarray(field(_lift(m.points)), dtype=float)
+    else:
+        vals = np.asarray(field, dtype=float)
+    if vals.shape != (len(m.points),):
+        raise ValueError(f"field must give one value per mesh point ({len(m.points)}), got shape {vals.shape}")
+    return vals
+
+
+def field_range(values_list):
+    """The colour range of a field: its finite values' least and greatest
+    ((0, 1) when none is finite)."""
+    allv = np.concatenate([np.ravel(v) for v in values_list]) if values_list else np.zeros(0)
+    fin = allv[np.isfinite(allv)]
+    return (float(fin.min()), float(fin.max())) if len(fin) else (0.0, 1.0)

@@ -262,8 +262,6 @@ def _cmd_render(args):
         from . import _extras
 
         _extras.require("pyvista", "vtk", "render --backend pyvista")
-    if args.field and os.path.splitext(args.output)[1].lower() not in (".html", ".htm"):
-        raise UsageError(f"--field colours interactive views only: write OUT.html, not {args.output}")
     scene, entries, chosen = _scene_of_file(args)
     scene.save(args.output, backend=args.backend)
     print(f"wrote {args.output}: {_described(entries, chosen)}")
@@ -567,7 +565,7 @@ def _scene_options(p, verb):
     p.add_argument("--cells", action="store_true", help="draw every cell, as MakePolyhedrons does")
     p.add_argument("--color", help="face colour (a matplotlib colour name or #rrggbb)")
     p.add_argument("--opacity", type=_opacity, help="face opacity in [0, 1]")
-    p.add_argument("--field", choices=["det_J"], help="colour solids by a point field (interactive views: .html and view)")
+    p.add_argument("--field", choices=["det_J"], help="colour solids by a point field, with a colour bar (pictures, .html and view)")
     p.add_argument("--boxed", action=argparse.BooleanOptionalAction, default=True, help="draw the bounding box (Boxed)")
     p.add_argument("--axes", action="store_true", help="draw axes")
 

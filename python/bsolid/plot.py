@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._shell import _lift, knot_lines, solid_shell, surface_sheet
+from ._shell import _lift, field_name, field_range, field_values, knot_lines, mesh_field, solid_shell, surface_sheet
 from .mesh import HexMesh, QuadMesh, TriangleMesh, HEX_FACES
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface
 
@@ -259,12 +259,13 @@ class Scene:
         (default on); ``plot_points`` as for ``mesh``; ``knot_lines`` draws a
         solid's knot lines as edges.
 
-        For the interactive view (``save("x.html")``, notebooks, ``bsolid
-        view``): ``field`` colours the item by a point field, ``"det_J"`` or a
+        ``field`` colours the item by a point field, ``"det_J"`` or a
         callable of points (N, 3) -> (N,) values (for a mesh also an array of
         its point values or the name of its point data), with ``colormap``
-        (a matplotlib name, default ``"viridis"``) and a colour bar; ``name``
-        labels the item in the page's list."""
+        (a matplotlib name, default ``"viridis"``) and a colour bar, in the
+        still pictures (each face the colour of its vertices' mean value) and
+        in the interactive view (``save("x.html")``, notebooks, ``bsolid
+        view``); ``name`` labels the item in the page's list."""
         entry = self._entry(item, cells=cells, net=net, polygon=polygon, plot_points=plot_points, knot_lines=knot_lines, field=field,
                             colormap=colormap, name=name, **style)
         new = object.__new__(Scene)
@@ -274,18 +275,37 @@ class Scene:
         return new
 
     # ----- collecting primitives ------------------------------------------
-    def _primitives(self):
-        """Face groups ``(F (K, nv, 3), rgba (4,), edge rgba or None)``, line
-        groups ``(segments (S, 2, 3), rgba, width)`` and point groups."""
-        faces, lines, points = [], [], []
+    def _primitives(self, bars=None):
+        """Face groups ``(F (K, nv, 3), rgba (4,) or one per face (K, 4), edge
+        rgba or None)``, line groups ``(segments (S, 2, 3), rgba, width)`` and
+        point groups; the colour bars of items with a ``field`` are appended to
+        ``bars`` as ``(label, lo, hi, colormap)``."""
+        import matplotlib
 
-        def add_faces(P, polys, st, default_color, edge=None):
+        faces, lines, points = [], [], []
+        bars = [] if bars is None else bars
+
+        def add_faces(P, polys, st, default_color, edge=None, values=None, scale=None):
             polys = np.asarray(polys)
             if len(polys) == 0:
                 return
             col = _rgba(st.color if st.color is not None else default_color, st.opacity)
+            if values is not None:
+                # each face the colour of its vertices' mean value; no value grey
+                lo, hi, cmap = scale
+                fv = np.asarray(values, dtype=float)[polys].mean(axis=1)
+                t = (fv - lo) / (hi - lo) if hi > lo else np.full(len(fv), 0.5)
+                col = np.asarray(matplotlib.colormaps[cmap](np.clip(np.nan_to_num(t, nan=0.0), 0, 1)), dtype=float)
+                col[~np.isfinite(fv), :3] = 0.6
+                col[:, 3] = st.opacity
             ec = st.edgecolor if st.edgecolor is not None else edge
             faces.append((_lift(P)[polys], col, None if ec is None else _rgba(ec, max(st.opacity, 0.35))))
+
+        def painted(values_list, opt):
+            lo, hi = field_range(values_list)
+            cmap = opt["colormap"] or "viridis"
+            bars.append((field_name(opt["field"]), lo, hi, cmap))
+            return lo, hi, cmap
 
         def add_line(L, color, width):
             L = _lift(L)
@@ -296,16 +316,23 @@ class Scene:
             points.append((_lift(P), _rgba(color), size))
 
         for item, st, opt in self.items:
+            field = opt["field"]
             if isinstance(item, BSplineSolid):
                 if opt["cells"]:
-                    self._hex_cells(item.mesh(opt["plot_points"]), st, add_faces, edge=MMA_BLUE)
+                    self._hex_cells(item.mesh(opt["plot_points"]), st, add_faces, MMA_BLUE, field, painted, opt)
                 else:
                     # the faces of the boundary sampled directly (plot points squared,
                     # never a hex mesh); a folded solid (like the paper's first
                     # example, symmetric in v and w) still shows all of them
                     sheets = solid_shell(item, opt["plot_points"], None if opt["plot_points"] is not None else 12)
-                    for sh in sheets:
-                        add_faces(sh.points.reshape(-1, 3), sh.triangles, st, GOLD)
+                    vals = [None] * len(sheets)
+                    scale = None
+                    if field is not None and sheets:
+                        vals = [field_values(field, item, sh.params.reshape(-1, 3), sh.points.reshape(-1, 3),
+                                             sh.det.ravel() if item.dim == 3 else None) for sh in sheets]
+                        scale = painted(vals, opt)
+                    for sh, v in zip(sheets, vals):
+                        add_faces(sh.points.reshape(-1, 3), sh.triangles, st, GOLD, values=v, scale=scale)
                     if not sheets:  # collapsed to a line or a point: its corners
                         add_points(item.evaluate(np.array(np.meshgrid(*item.domain, indexing="ij")).reshape(3, -1).T), st.color or GOLD, st.pointsize or 25)
                     if opt["knot_lines"]:
@@ -313,24 +340,28 @@ class Scene:
                             add_line(c, st.edgecolor or "0.25", st.linewidth or 0.6)
             elif isinstance(item, HexMesh):
                 if opt["cells"]:
-                    self._hex_cells(item, st, add_faces, edge=MMA_BLUE)
+                    self._hex_cells(item, st, add_faces, MMA_BLUE, field, painted, opt)
                 else:
-                    add_faces(item.points, item.boundary(triangles=True), st, GOLD, edge=st.edgecolor)
+                    v = mesh_field(field, item) if field is not None else None
+                    add_faces(item.points, item.boundary(triangles=True), st, GOLD, edge=st.edgecolor, values=v,
+                              scale=None if v is None else painted([v], opt))
             elif isinstance(item, BSplineSurface):
                 sh = surface_sheet(item, opt["plot_points"], None if opt["plot_points"] is not None else 12)
-                add_faces(sh.points.reshape(-1, 3), sh.triangles, st, GOLD if item.dim == 3 else MMA_BLUE)
+                v = None if field is None else field_values(field, item, sh.params.reshape(-1, 2), sh.points.reshape(-1, 3), None)
+                add_faces(sh.points.reshape(-1, 3), sh.triangles, st, GOLD if item.dim == 3 else MMA_BLUE, values=v,
+                          scale=None if v is None else painted([v], opt))
                 for c, _ in knot_lines(item):
                     add_line(c, st.edgecolor or "0.25", st.linewidth or 0.6)
                 if opt["net"] is None or opt["net"]:
                     lat = Lattice(item).styled(colors=("0.45",) * 3, point_color="red", linewidth=1.0, pointsize=18)
                     self._lattice(lat, add_line, add_points)
-            elif isinstance(item, QuadMesh):
-                if st.edgecolor is None:
-                    add_faces(item.points, item.triangles(), st, MMA_BLUE)
+            elif isinstance(item, (QuadMesh, TriangleMesh)):
+                v = mesh_field(field, item) if field is not None else None
+                scale = None if v is None else painted([v], opt)
+                if isinstance(item, QuadMesh) and st.edgecolor is not None:
+                    add_faces(item.points, item.cells, st, MMA_BLUE, edge=st.edgecolor, values=v, scale=scale)
                 else:
-                    add_faces(item.points, item.cells, st, MMA_BLUE, edge=st.edgecolor)
-            elif isinstance(item, TriangleMesh):
-                add_faces(item.points, item.triangles(), st, MMA_BLUE, edge=st.edgecolor)
+                    add_faces(item.points, item.triangles(), st, MMA_BLUE, edge=st.edgecolor, values=v, scale=scale)
             elif isinstance(item, BSplineCurve):
                 add_line(item.sample(opt["plot_points"], per_span=None if opt["plot_points"] else 16), st.color or MMA_BLUE, st.linewidth or 2.0)
                 if opt["polygon"] is None or opt["polygon"]:
@@ -348,9 +379,10 @@ class Scene:
         return faces, lines, points
 
     @staticmethod
-    def _hex_cells(m, st, add_faces, edge):
+    def _hex_cells(m, st, add_faces, edge, field, painted, opt):
         f = m.cells[:, HEX_FACES].reshape(-1, 4)
-        add_faces(m.points, f, st, "white", edge=st.edgecolor or edge)
+        v = mesh_field(field, m) if field is not None else None
+        add_faces(m.points, f, st, "white", edge=st.edgecolor or edge, values=v, scale=None if v is None else painted([v], opt))
 
     @staticmethod
     def _lattice(lat, add_line, add_points):
@@ -367,7 +399,8 @@ class Scene:
         """Render to a new matplotlib Figure (not shown)."""
         from matplotlib.figure import Figure
 
-        faces, lines, points = self._primitives()
+        bars = []
+        faces, lines, points = self._primitives(bars)
         fig = Figure(figsize=(self.image_size[0] / self.dpi, self.image_size[1] / self.dpi), dpi=self.dpi)
         fig.patch.set_facecolor("white")
         allp = [F.reshape(-1, 3) for F, _, _ in faces] + [S.reshape(-1, 3) for S, _, _ in lines] + [P for P, _, _ in points]
@@ -375,20 +408,38 @@ class Scene:
             raise ValueError("the scene is empty: add at least one item")
         allp = np.concatenate(allp)
         lo, hi = allp.min(axis=0), allp.max(axis=0)
+        # colour bars take a strip at the right
+        width = 1.0 - min(0.1 * len(bars), 0.3) - (0.04 if bars else 0.0)
         if self._is_planar(faces, lines, points):
-            self._draw_2d(fig, faces, lines, points, lo, hi)
+            self._draw_2d(fig, faces, lines, points, lo, hi, width)
         else:
-            self._draw_3d(fig, faces, lines, points, lo, hi)
+            self._draw_3d(fig, faces, lines, points, lo, hi, width)
+        self._colour_bars(fig, bars, width)
         if self.title:
             fig.suptitle(self.title)
         return fig
 
-    def _draw_2d(self, fig, faces, lines, points, lo, hi):
+    @staticmethod
+    def _colour_bars(fig, bars, width):
+        """One colour bar per field, side by side right of the picture."""
+        import matplotlib
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+
+        for k, (label, lo, hi, cmap) in enumerate(bars):
+            cax = fig.add_axes([width + 0.02 + 0.1 * k, 0.15, 0.022, 0.7])
+            norm = Normalize(lo, hi) if hi > lo else Normalize(lo - 0.5, hi + 0.5)
+            cb = fig.colorbar(ScalarMappable(norm=norm, cmap=matplotlib.colormaps[cmap]), cax=cax)
+            cb.set_label(label, fontsize=9)
+            cb.ax.tick_params(labelsize=7)
+
+    def _draw_2d(self, fig, faces, lines, points, lo, hi, width=1.0):
         from matplotlib.collections import LineCollection, PolyCollection
 
-        ax = fig.add_axes([0.04, 0.04, 0.92, 0.92])
+        ax = fig.add_axes([0.04 * width, 0.04, 0.92 * width, 0.92])
         for F, c, e in faces:
-            ax.add_collection(PolyCollection(list(F[..., :2]), facecolors=[c], edgecolors=[e if e is not None else "none"], linewidths=0.6))
+            fc = c if np.ndim(c) == 2 else [c]
+            ax.add_collection(PolyCollection(list(F[..., :2]), facecolors=fc, edgecolors=[e if e is not None else "none"], linewidths=0.6))
         for S, c, w in lines:
             ax.add_collection(LineCollection(list(S[..., :2]), colors=[c], linewidths=w))
         for P, c, sz in points:
@@ -421,7 +472,7 @@ class Scene:
         u = np.cross(r, f)
         return eye, f, r, u
 
-    def _draw_3d(self, fig, faces, lines, points, lo, hi):
+    def _draw_3d(self, fig, faces, lines, points, lo, hi, width=1.0):
         from matplotlib.collections import PolyCollection
 
         eye, f, r, u = self._camera(lo, hi)
@@ -438,7 +489,7 @@ class Scene:
             xy, z = project(F)
             n = len(F)
             shade = self._shade(F, -f) if self.lighting else np.ones(n)
-            cols = np.tile(c, (n, 1))
+            cols = np.array(c, dtype=float) if np.ndim(c) == 2 else np.tile(c, (n, 1))
             cols[:, :3] = np.clip(cols[:, :3] * shade[:, None], 0, 1)
             polys.append(xy)
             depth.append(z.mean(axis=1))
@@ -446,7 +497,7 @@ class Scene:
             if e is not None:
                 ec.append(np.tile(e, (n, 1)))
                 lw.append(np.full(n, 0.5))
-            elif c[3] >= 0.999:  # opaque: a hairline of the face colour hides seams
+            elif np.min(np.asarray(c)[..., 3]) >= 0.999:  # opaque: a hairline of the face colour hides seams
                 ec.append(cols)
                 lw.append(np.full(n, 0.3))
             else:
@@ -476,7 +527,7 @@ class Scene:
             fc.append(np.zeros((n, 4)))
             ec.append(np.tile(c, (n, 1)))
             lw.append(np.full(n, w))
-        ax = fig.add_axes([0, 0, 1, 1])
+        ax = fig.add_axes([0, 0, width, 1])
         allxy = []
         if polys:
             # One (N, M, 2) array for all polygons and segments, the shorter ones
@@ -497,6 +548,7 @@ class Scene:
         xhi, yhi = allxy.max(axis=0)
         # fit the picture to the image with a margin, equal scale: nothing clipped
         w, h = self.image_size
+        w = w * width
         cx, cy = (xlo + xhi) / 2, (ylo + yhi) / 2
         half = 0.54 * max((xhi - xlo), (yhi - ylo) * w / h)
         # a solid collapsed to a point still gets a view (a zero width makes
@@ -593,8 +645,12 @@ class Scene:
         for F, c, e in faces:
             n, nv = F.shape[0], F.shape[1]
             mesh = pv.PolyData(F.reshape(-1, 3), np.column_stack([np.full(n, nv), np.arange(n * nv).reshape(n, nv)]).ravel())
-            pl.add_mesh(mesh.clean(), color=c[:3], opacity=float(c[3]), smooth_shading=e is None, show_edges=e is not None,
-                        edge_color=None if e is None else e[:3], specular=0.2)
+            edges = dict(smooth_shading=e is None, show_edges=e is not None, edge_color=None if e is None else e[:3], specular=0.2)
+            if np.ndim(c) == 2:  # a field: one colour per face (no colour bar in this backend)
+                mesh.cell_data["rgb"] = (np.asarray(c)[:, :3] * 255 + 0.5).astype(np.uint8)
+                pl.add_mesh(mesh, scalars="rgb", rgb=True, opacity=float(np.min(np.asarray(c)[:, 3])), **edges)
+            else:
+                pl.add_mesh(mesh.clean(), color=c[:3], opacity=float(c[3]), **edges)
         for S, c, w in lines:
             pts = S.reshape(-1, 3)
             cells = np.column_stack([np.full(len(S), 2), np.arange(2 * len(S)).reshape(-1, 2)]).ravel()

@@ -27,6 +27,9 @@ import struct
 import numpy as np
 
 from .. import _shell
+from .._shell import field_name as _field_name
+from .._shell import field_values as _field_values
+from .._shell import mesh_field as _mesh_field
 from ..mesh import HexMesh, QuadMesh, TriangleMesh
 from ..splines import BSplineCurve, BSplineSolid, BSplineSurface
 
@@ -134,33 +137,10 @@ class _Fields:
     def add(self, name, values_list, colormap):
         import matplotlib
 
-        allv = np.concatenate([np.ravel(v) for v in values_list]) if values_list else np.zeros(0)
-        fin = allv[np.isfinite(allv)]
-        lo, hi = (float(fin.min()), float(fin.max())) if len(fin) else (0.0, 1.0)
+        lo, hi = _shell.field_range(values_list)
         lut = (np.asarray(matplotlib.colormaps[colormap](np.linspace(0, 1, 256)))[:, :3] * 255 + 0.5).astype(np.uint8)
         self.fields.append({"name": name, "range": [lo, hi], "lut": self.body.add(lut, np.uint8), "colormap": colormap})
         return len(self.fields) - 1
-
-
-def _field_values(field, spline, params, points, det):
-    """Values of an item's ``field`` at sample points: ``"det_J"`` or a
-    callable of the points (N, 3) -> (N,)."""
-    if isinstance(field, str):
-        if field != "det_J":
-            raise ValueError(f"field must be 'det_J', a callable of points or an array of point values, got {field!r}")
-        if det is None:
-            raise ValueError("field='det_J' needs a solid in 3-D")
-        return det
-    vals = np.asarray(field(points), dtype=float)
-    if vals.shape != (len(points),):
-        raise ValueError(f"field must return one value per point, got shape {vals.shape} for {len(points)} points")
-    return vals
-
-
-def _field_name(field):
-    if isinstance(field, str):
-        return "det J" if field == "det_J" else field
-    return getattr(field, "__name__", "field") if callable(field) else "field"
 
 
 def _det_grid(solid, ts):
@@ -346,22 +326,6 @@ class Folded:
         order = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]])
         params = np.take_along_axis(b[:, None, :, :], order[None, :, :, None], axis=3)[..., 0]
         self.corners = solid.evaluate(params.reshape(-1, 3)).reshape(-1, 8, 3) if len(b) else np.zeros((0, 8, 3))
-
-
-def _mesh_field(field, m):
-    if isinstance(field, str):
-        if field == "det_J" and "det_J" not in m.point_data:
-            raise ValueError("field='det_J' needs a mesh with point data 'det_J' (a solid's mesh)")
-        if field not in m.point_data:
-            raise ValueError(f"field {field!r} is not in the mesh's point data {sorted(m.point_data)}")
-        vals = np.asarray(m.point_data[field], dtype=float)
-    elif callable(field):
-        vals = np.asarray(field(_shell._lift(m.points)), dtype=float)
-    else:
-        vals = np.asarray(field, dtype=float)
-    if vals.shape != (len(m.points),):
-        raise ValueError(f"field must give one value per mesh point ({len(m.points)}), got shape {vals.shape}")
-    return vals
 
 
 def _lattice(body, lat):
