@@ -192,3 +192,33 @@ def test_a_triangle_mesh_shows_with_the_splines(page, tmp_path):
     _open_html(page, tmp_path, plot.Scene(boxed=False).add(ball, color="red").add(plot.Lattice(s)).add(s, color="0.8"))
     assert reddish(pixels(page)) > 2000
     assert page.problems == []
+
+
+def test_axes_show_with_the_stills_tick_labels(page, tmp_path):
+    t = shapes.torus()
+    _open_html(page, tmp_path, plot.Scene(axes=True).add(t))
+    labels = page.get_by_test_id("axis-labels").locator("div")
+    assert labels.count() == 18
+    names = [labels.nth(k).inner_text().strip() for k in range(18) if labels.nth(k).get_attribute("data-kind") == "name"]
+    assert names == ["x", "y", "z"]
+    ticks = [labels.nth(k).inner_text() for k in range(5)]
+    from bsolid.viewer.geometry import decode
+
+    (lo, hi) = decode(encode(plot.Scene(axes=True).add(t)))[0]["scene"]["bounds"]
+    assert ticks == [f"{x:.3g}" for x in np.linspace(np.float32(lo[0]), np.float32(hi[0]), 5)]
+    # every label inside the canvas, and they move when the camera turns
+    box = page.get_by_test_id("canvas").bounding_box()
+    before = [labels.nth(k).bounding_box() for k in range(18)]
+    for b in before:
+        assert box["x"] - 40 <= b["x"] <= box["x"] + box["width"] and box["y"] <= b["y"] <= box["y"] + box["height"]
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] / 2 + 120, box["y"] + box["height"] / 2, steps=5)
+    page.mouse.up()
+    page.wait_for_timeout(200)
+    after = labels.nth(0).bounding_box()
+    assert abs(after["x"] - before[0]["x"]) + abs(after["y"] - before[0]["y"]) > 5
+    # without axes: no labels
+    _open_html(page, tmp_path, plot.Scene().add(t), name="plain.html")
+    assert page.get_by_test_id("axis-labels").locator("div").count() == 0
+    assert page.problems == []

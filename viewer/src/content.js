@@ -8,8 +8,8 @@ import { LineSegmentsGeometry } from 'three/examples/jsm/lines/LineSegmentsGeome
 import { capMesh, closedDirections } from './cap.js';
 import { linearColors, mapValues } from './colormap.js';
 import { repairNormals } from './normals.js';
-import { boxEdges, cutVector, NO_CUT, paramsVec3 } from './segments.js';
-import { boxMaterial, cutUniform, lineMaterial, meshMaterial, pointsMaterial, setOpacity } from './materials.js';
+import { axisTicks, boxEdges, cutVector, NO_CUT, paramsVec3 } from './segments.js';
+import { axesMaterial, boxMaterial, cutUniform, lineMaterial, meshMaterial, pointsMaterial, setOpacity } from './materials.js';
 
 const clamp01 = (x) => Math.min(1, Math.max(0, x));
 
@@ -32,6 +32,17 @@ export class Content {
       geometry.setAttribute('position', new BufferAttribute(boxEdges(this.scene.bounds), 3));
       this.box = new LineSegments(geometry, boxMaterial());
       this.group.add(this.box);
+    }
+    // the stills' axes: three box edges and tick labels (the labels are the
+    // page's: positions here, text drawn by the view)
+    this.axisLabels = [];
+    if (this.scene.axes && this.scene.bounds) {
+      const { lines, labels } = axisTicks(this.scene.bounds);
+      const geometry = new BufferGeometry();
+      geometry.setAttribute('position', new BufferAttribute(lines, 3));
+      this.axes = new LineSegments(geometry, axesMaterial());
+      this.group.add(this.axes);
+      this.axisLabels = labels;
     }
   }
 

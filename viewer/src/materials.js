@@ -77,6 +77,9 @@ export function lineMaterial({ color, width, opacity, vertexColors, resolution, 
 /** A thin-line material (the bounding box). */
 export const boxMaterial = () => new LineBasicMaterial({ color: srgb([0.55, 0.55, 0.55]) });
 
+/** The axes' lines (the stills' dark grey). */
+export const axesMaterial = () => new LineBasicMaterial({ color: srgb([0.2, 0.2, 0.2]) });
+
 /** The material of a points part: round dots of `size` CSS pixels (anti-aliased by alpha to coverage). */
 export function pointsMaterial({ color, size, pixelRatio, opacity }) {
   const material = new PointsMaterial({ color: srgb(color), size: size * pixelRatio, sizeAttenuation: false, alphaToCoverage: true });

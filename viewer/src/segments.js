@@ -32,3 +32,39 @@ export function paramsVec3(params, ndir) {
 export function cutVector(cuts, ranges) {
   return cuts.map((c, d) => (ranges[d] && c < ranges[d][1] ? c : NO_CUT));
 }
+
+/** A tick value as the stills print it (`%.3g`). */
+export function formatTick(t) {
+  if (t === 0 || !Number.isFinite(t)) return String(t === 0 ? 0 : t);
+  const a = Math.abs(t);
+  if (a >= 1e-4 && a < 1e3) return String(Number(t.toPrecision(3)));
+  const [m, e] = t.toExponential(2).split('e');
+  const mant = m.replace(/\.?0+$/, '');
+  const exp = Number(e);
+  return `${mant}e${exp < 0 ? '-' : '+'}${String(Math.abs(exp)).padStart(2, '0')}`;
+}
+
+/**
+ * The axes of the stills (Scene(axes=True)): three edges of the box from its
+ * lower corner (3 segments, 18 floats) and the labels, `count` ticks per
+ * axis from lo to hi and the axis name past its end:
+ * {lines: Float32Array(18), labels: [{text, position: [x, y, z], kind: 'tick' | 'name'}]}.
+ */
+export function axisTicks(bounds, count = 5) {
+  const [lo, hi] = bounds;
+  const lines = [];
+  const labels = [];
+  for (let axis = 0; axis < 3; axis++) {
+    const end = lo.slice();
+    end[axis] = hi[axis];
+    lines.push(...lo, ...end);
+    for (let k = 0; k < count; k++) {
+      const t = count > 1 ? lo[axis] + ((hi[axis] - lo[axis]) * k) / (count - 1) : lo[axis];
+      const p = lo.slice();
+      p[axis] = t;
+      labels.push({ text: formatTick(t), position: p, kind: 'tick' });
+    }
+    labels.push({ text: 'xyz'[axis], position: end, kind: 'name' });
+  }
+  return { lines: new Float32Array(lines), labels };
+}

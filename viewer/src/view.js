@@ -56,6 +56,12 @@ export class View {
     canvas.style.cssText = 'display: block; position: absolute; inset: 0; width: 100%; height: 100%; outline: none; touch-action: none;';
     canvas.dataset.testid = 'canvas';
     el.appendChild(canvas);
+    // the axes' labels: text over the canvas, placed at each frame
+    this.labelLayer = el.ownerDocument.createElement('div');
+    this.labelLayer.dataset.testid = 'axis-labels';
+    this.labelLayer.style.cssText = 'position: absolute; inset: 0; pointer-events: none; overflow: hidden; font: 11px system-ui, sans-serif; color: #404040;';
+    el.appendChild(this.labelLayer);
+    this.labels = [];
 
     this.scene = new Scene();
     this.scene.background = new Color(0xffffff);
@@ -160,8 +166,40 @@ export class View {
     this.keylight.target.position.copy(target);
     this.keylight.position.copy(target).add(toEye.add(KEY_OFFSET).normalize());
     this.renderer.render(this.scene, this.camera);
+    this.#placeLabels();
     this.frames += 1;
     if (this.frames === 1) this.el.dataset.bsolidReady = '1';
+  }
+
+  /** One element per axis label of the content (Scene(axes=True)). */
+  #buildLabels(content) {
+    this.labelLayer.replaceChildren();
+    this.labels = content.axisLabels.map((label) => {
+      const div = this.el.ownerDocument.createElement('div');
+      div.textContent = label.kind === 'name' ? ` ${label.text}` : label.text;
+      div.style.cssText = label.kind === 'name'
+        ? 'position: absolute; left: 0; top: 0; font-size: 13px; color: #1a1a1a; white-space: pre;'
+        : 'position: absolute; left: 0; top: 0; white-space: pre;';
+      div.dataset.kind = label.kind;
+      this.labelLayer.appendChild(div);
+      return { div, position: new Vector3(...label.position), kind: label.kind };
+    });
+  }
+
+  /** Each label at its point's place on the canvas: ticks right-aligned below it (as the stills), names after it. */
+  #placeLabels() {
+    if (!this.labels.length) return;
+    const w = this.el.clientWidth - this.insetRight;
+    const h = this.resolution.y;
+    const p = new Vector3();
+    for (const { div, position, kind } of this.labels) {
+      p.copy(position).project(this.camera);
+      const x = ((p.x + 1) / 2) * w;
+      const y = ((1 - p.y) / 2) * h;
+      const shift = kind === 'name' ? 'translate(0, -50%)' : 'translate(-100%, 0)';
+      div.style.transform = `translate(${x.toFixed(1)}px, ${y.toFixed(1)}px) ${shift}`;
+      div.style.visibility = p.z < 1 ? 'visible' : 'hidden';
+    }
   }
 
   resize() {
@@ -208,6 +246,7 @@ export class View {
     this.overlay.clearError();
     delete this.el.dataset.bsolidError;
     this.overlay.build(content);
+    this.#buildLabels(content);
     this.#showPick(null);
     this.#showColorbars();
     if (first) {

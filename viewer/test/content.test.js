@@ -7,7 +7,7 @@ import { Content } from '../src/content.js';
 import { NO_CUT } from '../src/segments.js';
 import { encode } from './encoder.js';
 
-function cubeScene({ ring = false } = {}) {
+function cubeScene({ ring = false, axes = false } = {}) {
   const n = 5;
   const s = Float32Array.from({ length: n }, (_, k) => k / (n - 1));
   const pos = new Float32Array(n * n * n * 3);
@@ -36,7 +36,7 @@ function cubeScene({ ring = false } = {}) {
     { array: new Float32Array([0.5, 0.5, 0.5]), shape: [1, 3] },
   ];
   const manifest = {
-    scene: { view_point: [1.3, -2.4, 2], boxed: true, bounds: [[0, 0, 0], [1, 1, 1]] },
+    scene: { view_point: [1.3, -2.4, 2], boxed: true, axes, bounds: [[0, 0, 0], [1, 1, 1]] },
     fields: [{ name: 'sum', range: [0, 3], lut: 8 }],
     items: [
       {
@@ -118,5 +118,17 @@ test('content: a closed direction gets a second cap at the seam', () => {
   assert.equal(c.items[0].caps[0].objects.length, 2);
   c.setCut(0, 1, 0.5);
   assert.equal(c.items[0].caps[1].objects.length, 1);
+  c.dispose();
+});
+
+test('content: the axes of Scene(axes=True), three edges and their labels', () => {
+  const plain = new Content(cubeScene(), ctx());
+  assert.equal(plain.axes, undefined);
+  assert.deepEqual(plain.axisLabels, []);
+  const c = new Content(cubeScene({ axes: true }), ctx());
+  assert.ok(c.axes && c.group.children.includes(c.axes));
+  assert.equal(c.axes.geometry.getAttribute('position').count, 6, 'three segments');
+  assert.equal(c.axisLabels.filter((l) => l.kind === 'tick').length, 15);
+  assert.deepEqual(c.axisLabels.filter((l) => l.kind === 'name').map((l) => l.text), ['x', 'y', 'z']);
   c.dispose();
 });

@@ -3,7 +3,7 @@ import assert from 'node:assert/strict';
 import { bracket, capMesh } from '../src/cap.js';
 import { lutColor, mapValues, normalize, srgbToLinear, formatNumber } from '../src/colormap.js';
 import { placeCamera, fitFov, viewDirection, boxGeometry } from '../src/camera.js';
-import { boxEdges, paramsVec3, cutVector, NO_CUT } from '../src/segments.js';
+import { axisTicks, boxEdges, formatTick, paramsVec3, cutVector, NO_CUT } from '../src/segments.js';
 
 // A curved solid on a (4, 3, 5) grid: x = (2 + w cos 2pi v) cos u, ... plus a bend in u.
 function volume() {
@@ -220,4 +220,16 @@ test('normals: zero and NaN normals repaired from their triangles, good ones kep
   const fixed = repairNormals(positions, indices, bad);
   assert.notEqual(fixed, bad);
   assert.deepEqual(Array.from(fixed), [0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1]);
+});
+
+test('axis ticks: the stills\' five per axis from the box\'s lower corner, printed as %.3g', () => {
+  const { lines, labels } = axisTicks([[-3, -3, -1], [3, 3, 1]]);
+  assert.deepEqual(Array.from(lines), [-3, -3, -1, 3, -3, -1, -3, -3, -1, -3, 3, -1, -3, -3, -1, -3, -3, 1]);
+  assert.deepEqual(labels.filter((l) => l.kind === 'tick').slice(0, 5).map((l) => l.text), ['-3', '-1.5', '0', '1.5', '3']);
+  assert.deepEqual(labels[5], { text: 'x', position: [3, -3, -1], kind: 'name' });
+  assert.deepEqual(labels[6].position, [-3, -3, -1]);
+  // Python's '%.3g' % t for each
+  const cases = [[0, '0'], [1, '1'], [0.125, '0.125'], [2.0 / 3, '0.667'], [123.456, '123'], [1234.5, '1.23e+03'],
+    [-0.0001234, '-0.000123'], [1.5e-5, '1.5e-05'], [1e6, '1e+06'], [-2.5e-7, '-2.5e-07']];
+  for (const [t, want] of cases) assert.equal(formatTick(t), want, `${t}`);
 });
