@@ -116,8 +116,9 @@ def test_a_voxel_on_no_box_is_outside_and_offsets_are_global():
     (dict(shape=8, chunks=0), "chunks"),
     (dict(shape=8, chunks=2.5), "chunks"),
     (dict(shape=8, chunks=((3, 4), 8, 8)), "chunks"),
-    (dict(shape=8, chunks=4, tol=0.0), "tol must be positive and finite"),
-    (dict(shape=8, chunks=4, tol=np.inf), "tol must be positive and finite"),
+    (dict(shape=8, chunks=4, tol=0.0), "tol must be one positive finite number"),
+    (dict(shape=8, chunks=4, tol=np.inf), "tol must be one positive finite number"),
+    (dict(shape=8, chunks=4, tol=[1e-9, 1e-9]), "tol must be one positive finite number"),
 ])
 def test_bad_input_is_refused_before_any_work(kwargs, match, monkeypatch):
     monkeypatch.setattr(bd, "_voxel_block", lambda *a, **k: pytest.fail("a block ran"))
@@ -133,3 +134,29 @@ def test_wrong_kinds():
         bd.voxelize(flat, shape=4, chunks=4)
     with pytest.raises(ValueError, match="pitch"):
         _core.Occupancy(shapes.torus()._s, [0.1, 0.0, 0.1])
+
+
+def test_in_memory_voxelize_is_the_same_without_dask():
+    for name in ("torus", "NURBS example (folds)", "helix"):
+        s = SOLIDS[name]()
+        mem = s.voxelize(shape=(18, 21, 9))
+        lazy = bd.voxelize(s, shape=(18, 21, 9), chunks=(7, 21, 4))
+        assert isinstance(mem.occupancy, np.ndarray) and mem.occupancy.dtype == bool
+        assert mem.occupancy.tobytes() == lazy.occupancy.compute(scheduler="threads").tobytes()
+        assert np.array_equal(mem.origin, lazy.origin) and np.array_equal(mem.pitch, lazy.pitch)
+    vox = shapes.torus().voxelize(pitch=(0.2, 0.25, 0.5))
+    assert vox.occupancy.shape == (30, 24, 4)
+    for kwargs, match in [(dict(), "exactly one of pitch= or shape="), (dict(shape=-2), "shape must be"),
+                          (dict(shape=4, tol=-1.0), "tol must be one positive")]:
+        with pytest.raises(ValueError, match=match):
+            shapes.torus().voxelize(**kwargs)
+    with pytest.raises(TypeError, match="pitch must hold real numbers"):
+        shapes.torus().voxelize(pitch="a")
+
+
+def test_a_voxel_grid_above_the_size_limit_is_refused_before_any_work(monkeypatch):
+    import bsolid.analysis as an
+
+    monkeypatch.setattr(an, "_occupancy", lambda *a: pytest.fail("the test was built"))
+    with pytest.raises(ValueError, match=r"shape: the occupancy \(4000 x 4000 x 4000 voxels\) would need .*bsolid.dask.voxelize computes it in chunks"):
+        shapes.torus().voxelize(shape=4000)

@@ -1,10 +1,18 @@
-"""Validity of solids: where the Jacobian determinant folds or degenerates."""
+"""Validity of solids (where the Jacobian determinant folds or degenerates)
+and their voxel occupancy."""
 
 from __future__ import annotations
 
+import pickle
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
-__all__ = ["Cell", "ValidityReport"]
+import numpy as np
+
+from . import _core
+from ._convert import as_float_array
+
+__all__ = ["Cell", "ValidityReport", "Voxels", "VOXEL_BOXES"]
 
 
 @dataclass(frozen=True)
@@ -66,3 +74,74 @@ class ValidityReport:
         if self.degenerate:
             lines.append(f"  {len(self.degenerate)} cell(s) with a degenerate boundary (collapsed face, axis or pole)")
         return "\n".join(lines)
+
+
+class Voxels(NamedTuple):
+    """What ``solid.voxelize`` and ``bsolid.dask.voxelize`` return:
+    ``occupancy`` (a boolean array, numpy in memory or dask lazily, True
+    where the voxel's centre is inside the solid), the world position of the
+    first voxel's centre ``origin`` and the voxel size ``pitch`` (3 each):
+    voxel ``(i, j, k)`` is centred at ``origin + (i, j, k) * pitch``."""
+
+    occupancy: object
+    origin: np.ndarray
+    pitch: np.ndarray
+
+
+#: About this many sub-cells of the solid (the knot-span cells cut alike by
+#: knot insertion, the same geometry) give the boxes of the first test: a
+#: centre in none of them is outside, and the Newton test of a centre runs
+#: only in the sub-cells whose box holds it.
+VOXEL_BOXES = 32768
+
+# one occupancy test per (solid, pitch, tol) and process: blocks of one
+# voxelisation share it, on threads and on each worker
+_OCCUPANCY = {}
+_OCCUPANCY_KEPT = 4
+
+
+def _occupancy(solid, pitch, tol):
+    key = (pickle.dumps(solid), np.asarray(pitch, dtype=float).tobytes(), tol)
+    occ = _OCCUPANCY.get(key)
+    if occ is None:
+        occ = _core.Occupancy(solid._s, [float(h) for h in pitch], tol, VOXEL_BOXES)
+        while len(_OCCUPANCY) >= _OCCUPANCY_KEPT:
+            _OCCUPANCY.pop(next(iter(_OCCUPANCY)))
+        _OCCUPANCY[key] = occ
+    return occ
+
+
+def _voxel_grid(solid, pitch, shape, tol):
+    """The voxel grid over the control net's bounding box by the rules of
+    ``voxelize``: ``(counts (3,), origin (3,), pitch (3,), tol)``, every
+    argument checked."""
+    from .splines import BSplineSolid
+
+    if not isinstance(solid, BSplineSolid):
+        raise TypeError(f"solid must be a BSplineSolid, got {type(solid).__name__}")
+    if solid.dim != 3:
+        raise ValueError(f"solid must be in 3-D space to voxelize, got dim {solid.dim}")
+    if (pitch is None) == (shape is None):
+        raise ValueError("voxelize needs exactly one of pitch= or shape=")
+    pts = np.asarray(solid.control_points).reshape(-1, 3)
+    box_lo, box_hi = pts.min(axis=0), pts.max(axis=0)
+    extent = box_hi - box_lo
+    if shape is not None:
+        n = np.asarray(shape, dtype=object).ravel()
+        n = np.repeat(n, 3) if n.size == 1 else n
+        if n.size != 3 or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1 for v in n):
+            raise ValueError(f"shape must be a positive integer or 3 of them, got {shape!r}")
+        n = np.array([int(v) for v in n])
+        step = np.where(extent > 0, extent / n, 1.0)
+    else:
+        step = as_float_array(pitch, "pitch").astype(float).ravel()
+        step = np.repeat(step, 3) if step.size == 1 else step
+        if step.size != 3 or not (np.isfinite(step).all() and (step > 0).all()):
+            raise ValueError(f"pitch must be positive and finite, one value or 3, got {pitch!r}")
+        n = np.maximum(1, np.ceil(extent / step)).astype(np.int64)
+    if tol is not None:
+        t = as_float_array(tol, "tol")
+        if t.ndim != 0 or not (np.isfinite(t) and t > 0):
+            raise ValueError(f"tol must be one positive finite number, got {tol!r}")
+        tol = float(t)
+    return n, box_lo + step / 2, step, tol

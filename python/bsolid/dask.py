@@ -32,13 +32,12 @@ from __future__ import annotations
 import os
 import re
 import warnings
-from typing import NamedTuple
 
 import numpy as np
 
-from . import _core
 from ._convert import as_float_array
 from ._extras import require
+from .analysis import VOXEL_BOXES, Voxels, _occupancy, _voxel_grid
 from .splines import BSplineCurve, BSplineSolid, BSplineSurface
 
 __all__ = ["evaluate_grid", "evaluate", "jacobian_determinant_grid", "voxelize", "to_zarr", "Voxels", "VOXEL_BOXES"]
@@ -234,42 +233,6 @@ def jacobian_determinant_grid(solid, u, v, w, *, chunks):
     return _blockwise(da, _det_block, "ijk", *args, dtype=np.float64, solid=solid, concatenate=True)
 
 
-class Voxels(NamedTuple):
-    """What :func:`voxelize` returns: ``occupancy`` (a lazy boolean dask array,
-    True where the voxel's centre is inside the solid), the world position of
-    the first voxel's centre ``origin`` and the voxel size ``pitch`` (3 each):
-    voxel ``(i, j, k)`` is centred at ``origin + (i, j, k) * pitch``."""
-
-    occupancy: object
-    origin: np.ndarray
-    pitch: np.ndarray
-
-
-#: About this many sub-cells of the solid (the knot-span cells cut alike by
-#: knot insertion, the same geometry) give the boxes of the first test: a
-#: centre in none of them is outside, and the Newton test of a centre runs
-#: only in the sub-cells whose box holds it.
-VOXEL_BOXES = 32768
-
-# one occupancy test per (solid, pitch, tol) and process: blocks of one
-# voxelisation share it, on threads and on each worker
-_OCCUPANCY = {}
-_OCCUPANCY_KEPT = 4
-
-
-def _occupancy(solid, pitch, tol):
-    import pickle
-
-    key = (pickle.dumps(solid), np.asarray(pitch, dtype=float).tobytes(), tol)
-    occ = _OCCUPANCY.get(key)
-    if occ is None:
-        occ = _core.Occupancy(solid._s, [float(h) for h in pitch], tol, VOXEL_BOXES)
-        while len(_OCCUPANCY) >= _OCCUPANCY_KEPT:
-            _OCCUPANCY.pop(next(iter(_OCCUPANCY)))
-        _OCCUPANCY[key] = occ
-    return occ
-
-
 def _voxel_block(ix, iy, iz, solid, origin, pitch, tol):
     shape = (len(ix), len(iy), len(iz))
     if 0 in shape:
@@ -299,36 +262,12 @@ def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
       the centre, and the general inversion for a centre none of them
       settles.
 
-    Returns :class:`Voxels` with a lazy boolean array; each block is one
-    call of the core."""
+    Returns :class:`~bsolid.analysis.Voxels` with a lazy boolean array; each
+    block is one call of the core. ``solid.voxelize(...)`` is the same in
+    memory, without dask."""
     da = _da("bsolid.dask.voxelize")
-    _spline(solid, (BSplineSolid,), "solid")
-    if solid.dim != 3:
-        raise ValueError(f"solid must be in 3-D space to voxelize, got dim {solid.dim}")
-    if (pitch is None) == (shape is None):
-        raise ValueError("voxelize needs exactly one of pitch= or shape=")
-    pts = np.asarray(solid.control_points).reshape(-1, 3)
-    box_lo, box_hi = pts.min(axis=0), pts.max(axis=0)
-    extent = box_hi - box_lo
-    if shape is not None:
-        n = np.asarray(shape, dtype=object).ravel()
-        n = np.repeat(n, 3) if n.size == 1 else n
-        if n.size != 3 or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1 for v in n):
-            raise ValueError(f"shape must be a positive integer or 3 of them, got {shape!r}")
-        n = np.array([int(v) for v in n])
-        step = np.where(extent > 0, extent / n, 1.0)
-    else:
-        step = as_float_array(pitch, "pitch").astype(float).ravel()
-        step = np.repeat(step, 3) if step.size == 1 else step
-        if step.size != 3 or not (np.isfinite(step).all() and (step > 0).all()):
-            raise ValueError(f"pitch must be positive and finite, one value or 3, got {pitch!r}")
-        n = np.maximum(1, np.ceil(extent / step).astype(np.int64))
+    n, origin, step, tol = _voxel_grid(solid, pitch, shape, tol)
     sizes = _chunk_sizes(chunks, [int(v) for v in n])
-    origin = box_lo + step / 2
-    if tol is not None:
-        tol = float(as_float_array(tol, "tol"))
-        if not (np.isfinite(tol) and tol > 0):
-            raise ValueError(f"tol must be positive and finite, got {tol!r}")
     _occupancy(solid, step, tol)  # its errors now, before any block
     args = []
     for d in range(3):

@@ -844,6 +844,31 @@ class BSplineSolid(_TensorProduct):
         params, conv, dist = self._s.invert(pts.reshape(-1, 3), None if tol is None else float(tol))
         return Inversion(params.reshape(*lead, 3), np.array(conv, dtype=bool).reshape(lead), dist.reshape(lead))
 
+    def voxelize(self, pitch=None, shape=None, *, tol=None) -> "Voxels":
+        """Occupancy of the solid on a world-space grid of voxel centres over
+        its control net's bounding box, in memory: ``pitch`` (one size, or one
+        per axis) or ``shape`` (voxels per axis), one of them. A voxel is
+        inside when an inversion of its centre converges (to ``tol``) at
+        parameters in the domain, as ``contains`` says, found without
+        inverting most centres (docs/scale.md, "Voxelising").
+
+        Returns :class:`~bsolid.analysis.Voxels`: ``occupancy`` (a numpy bool
+        array), ``origin`` (the first voxel's centre) and ``pitch``. A grid
+        above the size limit is refused before any work;
+        ``bsolid.dask.voxelize`` computes it in chunks.
+
+        >>> from bsolid import shapes
+        >>> vox = shapes.torus().voxelize(shape=(40, 40, 14))
+        >>> vox.occupancy.shape, round(float(vox.occupancy.mean()), 3)
+        ((40, 40, 14), 0.55)
+        """
+        from .analysis import _occupancy, _voxel_grid, Voxels
+
+        n, origin, step, tol = _voxel_grid(self, pitch, shape, tol)
+        _core.check_voxels([int(k) for k in n])
+        occ, _ = _occupancy(self, step, tol).classify([float(x) for x in origin], [0, 0, 0], [int(k) for k in n])
+        return Voxels(occ, origin, step)
+
     def contains(self, points, tol=None) -> np.ndarray:
         """Whether each point lies in the solid (boundary included): inversion converges."""
         return self.invert(points, tol).converged

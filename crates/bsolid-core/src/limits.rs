@@ -92,6 +92,22 @@ pub fn check_with(
 pub const GRID_ADVICE: &str = "; evaluate_grid(..., out=np.memmap(...)) fills a file instead, \
      or bsolid.dask.evaluate_grid computes it in chunks";
 
+/// What a refused voxel occupancy suggests instead, appended to its message.
+pub const VOXEL_ADVICE: &str = "; bsolid.dask.voxelize computes it in chunks";
+
+/// Checks a voxel occupancy of `shape` (one byte per voxel) against the
+/// limit; the refusal names `shape` and suggests [`VOXEL_ADVICE`].
+///
+/// # Errors
+/// As [`check`].
+pub fn check_voxels(shape: &[usize]) -> Result<usize> {
+    let what = || {
+        let dims: Vec<String> = shape.iter().map(|s| s.to_string()).collect();
+        format!("the occupancy ({} voxels)", dims.join(" x "))
+    };
+    check_advised("shape", what, shape, 1, VOXEL_ADVICE)
+}
+
 /// Checks the result of a tensor grid, `shape` (the grid's lengths, then
 /// dim) float64 values, against the limit; the refusal names `u, v, w` and
 /// suggests [`GRID_ADVICE`]. The one rule for `evaluate_grid`'s result in

@@ -533,7 +533,7 @@ impl Occupancy {
         shape: [usize; 3],
     ) -> Result<(Vec<bool>, VoxelStats)> {
         crate::error::check_finite("origin", &origin, &[3])?;
-        check("shape", "the occupancy", &shape, 1)?;
+        crate::limits::check_voxels(&shape)?;
         let mut out = try_filled(shape[0] * shape[1] * shape[2], false)?;
         let stats = [0, 1, 2].map(|_| AtomicUsize::new(0));
         let layer = shape[1] * shape[2];

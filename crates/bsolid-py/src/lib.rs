@@ -942,6 +942,15 @@ fn set_max_bytes(bytes: usize) -> usize {
     bsolid_core::limits::set_max_bytes(bytes)
 }
 
+/// Refuses a voxel occupancy of `shape` above the size limit
+/// (`bsolid_core::limits::check_voxels`), before any work.
+#[pyfunction]
+fn check_voxels(shape: [usize; 3]) -> PyResult<()> {
+    bsolid_core::limits::check_voxels(&shape)
+        .map(|_| ())
+        .map_err(value_error)
+}
+
 /// The size limit of one request in bytes.
 #[pyfunction]
 fn max_bytes() -> usize {
@@ -1004,6 +1013,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     bsolid_core::limits::set_interrupt_hook(interrupted);
     m.add_function(wrap_pyfunction!(set_max_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(max_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(check_voxels, m)?)?;
     m.add("MAX_DEGREE", bsolid_core::limits::MAX_DEGREE)?;
     m.add("HEX_FACES", bsolid_core::mesh::HEX_FACES.to_vec())?;
     m.add("DEFAULT_MAX_BYTES", bsolid_core::limits::DEFAULT_MAX_BYTES)?;
