@@ -160,3 +160,42 @@ def test_a_voxel_grid_above_the_size_limit_is_refused_before_any_work(monkeypatc
     monkeypatch.setattr(an, "_occupancy", lambda *a: pytest.fail("the test was built"))
     with pytest.raises(ValueError, match=r"shape: the occupancy \(4000 x 4000 x 4000 voxels\) would need .*bsolid.dask.voxelize computes it in chunks"):
         shapes.torus().voxelize(shape=4000)
+
+
+def test_bsolid_voxelize_writes_npz_and_zarr(tmp_path, capsys):
+    from bsolid.cli import main
+
+    t = shapes.torus()
+    model = tmp_path / "torus.json"
+    bsolid.save(model, t)
+    assert main(["voxelize", str(model), "-o", str(tmp_path / "t.npz"), "--shape", "30", "30", "10"]) == 0
+    assert "30 x 30 x 10 voxels" in capsys.readouterr().out
+    with np.load(tmp_path / "t.npz") as f:
+        want = t.voxelize(shape=(30, 30, 10))
+        assert f["occupancy"].tobytes() == want.occupancy.tobytes()
+        assert np.array_equal(f["origin"], want.origin) and np.array_equal(f["pitch"], want.pitch)
+    zarr = pytest.importorskip("zarr")
+    out = tmp_path / "t.zarr"
+    assert main(["voxelize", str(model), "-o", str(out), "--pitch", "0.25", "--chunks", "8"]) == 0
+    z = zarr.open(str(out), mode="r")
+    want = t.voxelize(pitch=0.25)
+    assert np.asarray(z).tobytes() == want.occupancy.tobytes() and z.chunks == (8, 8, 8)
+    assert z.attrs["origin"] == want.origin.tolist() and z.attrs["pitch"] == want.pitch.tolist()
+    # bad input: one line, exit 2, nothing written
+    before = sorted(p.name for p in tmp_path.iterdir())
+    for argv, message in [
+        (["-o", str(out), "--shape", "4"], "exists; pass --overwrite"),
+        (["-o", str(tmp_path / "x.npy"), "--shape", "4"], "OUT.npz"),
+        (["-o", str(tmp_path / "x.npz")], "exactly one of --shape"),
+        (["-o", str(tmp_path / "x.npz"), "--shape", "4", "4"], "one number or three"),
+        (["-o", str(tmp_path / "x.npz"), "--shape", "4", "--chunks", "2"], "--chunks is for OUT.zarr"),
+        (["-o", str(tmp_path / "x.npz"), "--shape", "0"], "shape must be a positive integer"),
+        (["-o", str(tmp_path / "x.npz"), "--pitch", "-1"], "pitch must be positive"),
+        (["-o", str(tmp_path / "x.npz"), "--shape", "4", "--item", "nope"], "nope"),
+    ]:
+        assert main(["voxelize", str(model), *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("bsolid voxelize: ") and message in err and err.count("\n") == 1, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert main(["voxelize", str(model), "-o", str(out), "--shape", "4", "--overwrite"]) == 0
+    assert zarr.open(str(out), mode="r").shape == (4, 4, 4)

@@ -376,6 +376,66 @@ def _cmd_export(args):
     return 1 if incomplete else 0
 
 
+def _cmd_voxelize(args):
+    import io as _io
+
+    import numpy as np
+
+    from ._files import atomic_write
+    from .splines import BSplineSolid
+
+    ext = os.path.splitext(str(args.output).rstrip("/"))[1].lower()
+    if ext not in (".npz", ".zarr"):
+        raise UsageError(f"-o {args.output!r}: the occupancy is written as OUT.npz (numpy, in memory) or OUT.zarr (bsolid.dask, chunked)")
+    if (args.shape is None) == (args.pitch is None):
+        raise UsageError("voxelize needs exactly one of --shape N [N N] or --pitch H [H H]")
+    for name, values in (("--shape", args.shape), ("--pitch", args.pitch), ("--chunks", args.chunks)):
+        if values is not None and len(values) not in (1, 3):
+            raise UsageError(f"{name} takes one number or three (x y z), got {len(values)}")
+    if ext == ".npz" and args.chunks is not None:
+        raise UsageError("--chunks is for OUT.zarr (blocks computed and written one by one); OUT.npz is computed in memory")
+    if os.path.exists(args.output) and not args.overwrite:
+        raise UsageError(f"{args.output} exists; pass --overwrite to replace it")
+    entries = _read(args.file)
+    solids = [k for k, e in enumerate(entries) if isinstance(e.spline, BSplineSolid)]
+    if args.item is not None:
+        k = _pick(entries, args.item, args.file)
+    elif len(solids) == 1:
+        k = solids[0]
+    else:
+        raise UsageError(f"{args.file} holds {len(solids)} solids ({_names(entries)}): choose one with --item NAME or --item INDEX")
+    s, label = entries[k].spline, _label(entries, k)
+    if not isinstance(s, BSplineSolid):
+        raise UsageError(f"{label} is not a solid: voxelize takes a solid")
+    kw = dict(shape=args.shape, pitch=args.pitch, tol=args.tol)
+    kw = {key: (v[0] if isinstance(v, list) and len(v) == 1 else v) for key, v in kw.items() if v is not None}
+    if ext == ".npz":
+        vox = s.voxelize(**kw)
+        occ = vox.occupancy
+        buf = _io.BytesIO()
+        np.savez_compressed(buf, occupancy=occ, origin=vox.origin, pitch=vox.pitch)
+        atomic_write(args.output, buf.getvalue())
+        inside = float(occ.mean())
+    else:
+        from . import dask as bd
+
+        chunks = 128 if args.chunks is None else (args.chunks[0] if len(args.chunks) == 1 else tuple(args.chunks))
+        vox = bd.voxelize(s, chunks=chunks, **kw)
+        occ = vox.occupancy
+        bd.to_zarr(occ, args.output, overwrite=args.overwrite)
+        import zarr
+
+        z = zarr.open(args.output, mode="r+")
+        z.attrs.update({"origin": vox.origin.tolist(), "pitch": vox.pitch.tolist(), "item": label})
+        import dask.array as da
+
+        inside = float(da.from_zarr(args.output).mean().compute())
+    print(f"wrote {args.output}: {label}, {' x '.join(map(str, occ.shape))} voxels of pitch "
+          f"{' x '.join(f'{h:.6g}' for h in vox.pitch)}, {100 * inside:.1f} % inside; first centre "
+          f"{[round(x, 6) for x in vox.origin.tolist()]}")
+    return 0
+
+
 def _cmd_convert(args):
     import numpy as np
 
@@ -620,6 +680,20 @@ def _parser():
     e.add_argument("--plot-points", type=_plot_points, metavar="N|U,V,W", help=_PLOT_POINTS_HELP)
     e.add_argument("--bezier", action="store_true", help="OUT.vtu of the exact rational Bézier cells (one per knot-span element; needs pip install bsolid[vtk])")
     e.set_defaults(func=_cmd_export)
+    vx = sub.add_parser("voxelize", help="write the voxel occupancy of a solid: OUT.npz (in memory) or OUT.zarr (chunked)",
+                        description="Mark the voxels of a grid over the solid's control-net box whose centres lie inside "
+                                    "the solid (an inversion of the centre converges; docs/scale.md). OUT.npz holds "
+                                    "occupancy, origin (the first centre) and pitch; OUT.zarr the occupancy, with origin "
+                                    "and pitch as attributes, computed and written block by block (needs pip install bsolid[dask]).")
+    vx.add_argument("file", metavar="FILE", help=_FILE_HELP)
+    vx.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.npz or OUT.zarr")
+    vx.add_argument("--shape", type=int, nargs="+", metavar="N", help="voxels per axis: one number or three")
+    vx.add_argument("--pitch", type=float, nargs="+", metavar="H", help="the voxel size: one number or three")
+    vx.add_argument("--chunks", type=int, nargs="+", metavar="C", help="OUT.zarr's blocks per axis (default 128)")
+    vx.add_argument("--tol", type=float, help="the inversion's tolerance (default 1e-12 of the control net's size)")
+    vx.add_argument("--item", metavar="NAME|INDEX", help="the solid, by its stored name or its index from 0 (needed when FILE holds several)")
+    vx.add_argument("--overwrite", action="store_true", help="replace OUT when it exists")
+    vx.set_defaults(func=_cmd_voxelize)
     c = sub.add_parser("convert", help="convert between bsolid JSON, geomdl JSON, splinepy JSON and Wolfram text",
                        description="Convert a file of splines. To bsolid JSON the names and metadata are kept; geomdl and "
                                    "splinepy JSON and Wolfram text hold none (a note on stderr says what was left out). "
