@@ -192,8 +192,17 @@ def test_zarr_round_trip_and_existing_paths(tmp_path):
     assert np.asarray(zarr.open(str(path), mode="r")).tobytes() == s.evaluate_grid(g, g, g).tobytes()
     with pytest.raises(ValueError, match=r"grid\.zarr' exists; pass overwrite=True to replace it"):
         bd.to_zarr(X, path)
-    bd.to_zarr(X * 2, path, overwrite=True)
+    bd.to_zarr(X * 2, path, overwrite=True, attrs={"what": "twice"})
     assert np.array_equal(np.asarray(zarr.open(str(path), mode="r")), 2 * s.evaluate_grid(g, g, g))
+    assert zarr.open(str(path), mode="r").attrs["what"] == "twice"
+    # a write that fails part way leaves the old store whole and no temporary
+    bad = bd.evaluate(s, da.from_array(np.array([[0.5, 0.5, 0.5]] * 40 + [[2.0, 0.5, 0.5]]), chunks=8))
+    with pytest.raises(ValueError, match="params"):
+        bd.to_zarr(bad, path, overwrite=True)
+    assert np.array_equal(np.asarray(zarr.open(str(path), mode="r")), 2 * s.evaluate_grid(g, g, g))
+    with pytest.raises(ValueError, match="params"):
+        bd.to_zarr(bad, tmp_path / "new.zarr")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["grid.zarr"]
 
 
 def _bits(a):

@@ -422,11 +422,8 @@ def _cmd_voxelize(args):
         chunks = 128 if args.chunks is None else (args.chunks[0] if len(args.chunks) == 1 else tuple(args.chunks))
         vox = bd.voxelize(s, chunks=chunks, **kw)
         occ = vox.occupancy
-        bd.to_zarr(occ, args.output, overwrite=args.overwrite)
-        import zarr
-
-        z = zarr.open(args.output, mode="r+")
-        z.attrs.update({"origin": vox.origin.tolist(), "pitch": vox.pitch.tolist(), "item": label})
+        bd.to_zarr(occ, args.output, overwrite=args.overwrite,
+                   attrs={"origin": vox.origin.tolist(), "pitch": vox.pitch.tolist(), "item": label})
         import dask.array as da
 
         inside = float(da.from_zarr(args.output).mean().compute())

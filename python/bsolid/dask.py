@@ -277,12 +277,55 @@ def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
     return Voxels(occ, origin, step)
 
 
-def to_zarr(x, path, *, overwrite=False, **kwargs):
+def to_zarr(x, path, *, overwrite=False, attrs=None, **kwargs):
     """Write a dask array to a zarr store at ``path`` block by block (dask's
     ``to_zarr``: at most a few blocks in memory at once). An existing path is
-    refused unless ``overwrite=True``, before any work."""
+    refused unless ``overwrite=True``, before any work.
+
+    A local store is written atomically: into a hidden directory beside
+    ``path``, renamed to ``path`` only when every block is written, so a
+    failed or interrupted write leaves no store and an old store at ``path``
+    stays whole. ``attrs`` (a dict) are stored with the array. A URL
+    (``"s3://..."``) or ``compute=False`` writes in place."""
+    import shutil
+    import tempfile
+
     _da("bsolid.dask.to_zarr")
-    require("zarr", "dask", "bsolid.dask.to_zarr")
-    if os.path.exists(path) and not overwrite:
+    zarr = require("zarr", "dask", "bsolid.dask.to_zarr")
+    p = os.fspath(path)
+    if os.path.exists(p) and not overwrite:
         raise ValueError(f"path {str(path)!r} exists; pass overwrite=True to replace it")
-    return x.to_zarr(os.fspath(path), overwrite=overwrite, **kwargs)
+    if attrs is not None and not isinstance(attrs, dict):
+        raise TypeError(f"attrs must be a dict, got {type(attrs).__name__}")
+    if "://" in p or kwargs.get("compute", True) is False:
+        out = x.to_zarr(p, overwrite=overwrite, **kwargs)
+        if attrs:
+            zarr.open(p, mode="r+").attrs.update(attrs)
+        return out
+    full = os.path.abspath(p.rstrip(os.sep) or p)
+    tmp = tempfile.mkdtemp(prefix=f".{os.path.basename(full)}.", suffix=".tmp", dir=os.path.dirname(full))
+    try:
+        out = x.to_zarr(tmp, overwrite=True, **kwargs)
+        if attrs:
+            zarr.open(tmp, mode="r+").attrs.update(attrs)
+        if os.path.exists(full):
+            if not overwrite:
+                raise ValueError(f"path {str(path)!r} exists; pass overwrite=True to replace it")
+            old = tmp + ".old"
+            os.rename(full, old)
+            os.rename(tmp, full)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(tmp, full)
+    except BaseException:
+        # blocks still running on other threads may write for a moment after
+        # the first error: remove until the directory stays gone
+        import time
+
+        for _ in range(100):
+            shutil.rmtree(tmp, ignore_errors=True)
+            time.sleep(0.02)
+            if not os.path.exists(tmp):
+                break
+        raise
+    return out
