@@ -208,7 +208,7 @@ def _field_faces(scene):
 def test_a_field_colours_each_face_by_its_vertices_mean_value():
     import matplotlib as mpl
 
-    # det J of a box is constant; of the twisted-free example it varies
+    # det J of a box is constant
     box = shapes.box((2.0, 1.0, 0.5))
     faces, bars = _field_faces(plot.Scene().add(box, field="det_J", colormap="plasma"))
     (label, lo, hi, cmap), = bars
@@ -264,7 +264,11 @@ def test_bsolid_render_colours_a_picture_by_det_j(tmp_path):
     model = tmp_path / "torus.json"
     bsolid.save(model, shapes.torus())
     out = tmp_path / "torus.png"
+    def gold(path):
+        img = mpimg.imread(path)[..., :3]
+        return ((img[..., 0] > 0.8) & (img[..., 1] > 0.6) & (img[..., 2] < 0.45) & (img[..., 2] > 0.2)).mean()
+
+    assert main(["render", str(model), "-o", str(tmp_path / "plain.png")]) == 0
+    assert gold(tmp_path / "plain.png") > 0.1  # the solid's own colour, without a field
     assert main(["render", str(model), "-o", str(out), "--field", "det_J"]) == 0
-    img = mpimg.imread(out)[..., :3]
-    gold = (img[..., 0] > 0.8) & (img[..., 1] > 0.6) & (img[..., 2] < 0.45) & (img[..., 2] > 0.2)
-    assert gold.mean() < 0.01  # coloured by the field, not the solid's gold
+    assert gold(out) < 0.01  # coloured by the field instead

@@ -113,6 +113,7 @@ def test_a_voxel_on_no_box_is_outside_and_offsets_are_global():
     (dict(pitch=-1.0, chunks=4), "pitch must be positive and finite"),
     (dict(pitch=np.nan, chunks=4), "pitch must be positive and finite"),
     (dict(pitch=(0.1, 0.1), chunks=4), "pitch must be positive and finite, one value or 3"),
+    (dict(pitch=1e-19, chunks=4), "far beyond any grid"),
     (dict(shape=8, chunks=0), "chunks"),
     (dict(shape=8, chunks=2.5), "chunks"),
     (dict(shape=8, chunks=((3, 4), 8, 8)), "chunks"),
@@ -121,6 +122,8 @@ def test_a_voxel_on_no_box_is_outside_and_offsets_are_global():
     (dict(shape=8, chunks=4, tol=[1e-9, 1e-9]), "tol must be one positive finite number"),
 ])
 def test_bad_input_is_refused_before_any_work(kwargs, match, monkeypatch):
+    # refused before the occupancy test is built (the first work) and before any block
+    monkeypatch.setattr(bd, "_occupancy", lambda *a, **k: pytest.fail("the occupancy test was built"))
     monkeypatch.setattr(bd, "_voxel_block", lambda *a, **k: pytest.fail("a block ran"))
     with pytest.raises(ValueError, match=match):
         bd.voxelize(shapes.torus(), **kwargs)

@@ -4,6 +4,7 @@ and their voxel occupancy."""
 from __future__ import annotations
 
 import pickle
+import threading
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -98,16 +99,19 @@ VOXEL_BOXES = 32768
 # voxelisation share it, on threads and on each worker
 _OCCUPANCY = {}
 _OCCUPANCY_KEPT = 4
+_OCCUPANCY_LOCK = threading.Lock()
 
 
 def _occupancy(solid, pitch, tol):
     key = (pickle.dumps(solid), np.asarray(pitch, dtype=float).tobytes(), tol)
-    occ = _OCCUPANCY.get(key)
+    with _OCCUPANCY_LOCK:
+        occ = _OCCUPANCY.get(key)
     if occ is None:
         occ = _core.Occupancy(solid._s, [float(h) for h in pitch], tol, VOXEL_BOXES)
-        while len(_OCCUPANCY) >= _OCCUPANCY_KEPT:
-            _OCCUPANCY.pop(next(iter(_OCCUPANCY)))
-        _OCCUPANCY[key] = occ
+        with _OCCUPANCY_LOCK:
+            while len(_OCCUPANCY) >= _OCCUPANCY_KEPT:
+                _OCCUPANCY.pop(next(iter(_OCCUPANCY)), None)
+            occ = _OCCUPANCY.setdefault(key, occ)
     return occ
 
 
@@ -138,7 +142,11 @@ def _voxel_grid(solid, pitch, shape, tol):
         step = np.repeat(step, 3) if step.size == 1 else step
         if step.size != 3 or not (np.isfinite(step).all() and (step > 0).all()):
             raise ValueError(f"pitch must be positive and finite, one value or 3, got {pitch!r}")
-        n = np.maximum(1, np.ceil(extent / step)).astype(np.int64)
+        counts = np.maximum(1.0, np.ceil(extent / step))
+        if not (counts <= 2.0**40).all():
+            raise ValueError(f"pitch {pitch!r} gives {' x '.join(f'{c:.3g}' for c in counts)} voxels, far beyond any grid; "
+                             "pass a larger pitch")
+        n = counts.astype(np.int64)
     if tol is not None:
         t = as_float_array(tol, "tol")
         if t.ndim != 0 or not (np.isfinite(t) and t > 0):

@@ -402,6 +402,8 @@ def _cmd_voxelize(args):
         k = _pick(entries, args.item, args.file)
     elif len(solids) == 1:
         k = solids[0]
+    elif not solids:
+        raise UsageError(f"{args.file} holds no solid ({_names(entries)}): voxelize takes a solid")
     else:
         raise UsageError(f"{args.file} holds {len(solids)} solids ({_names(entries)}): choose one with --item NAME or --item INDEX")
     s, label = entries[k].spline, _label(entries, k)
@@ -423,7 +425,7 @@ def _cmd_voxelize(args):
         vox = bd.voxelize(s, chunks=chunks, **kw)
         occ = vox.occupancy
         bd.to_zarr(occ, args.output, overwrite=args.overwrite,
-                   attrs={"origin": vox.origin.tolist(), "pitch": vox.pitch.tolist(), "item": label})
+                   attrs={"origin": vox.origin.tolist(), "pitch": vox.pitch.tolist(), "item": entries[k].name or k})
         import dask.array as da
 
         inside = float(da.from_zarr(args.output).mean().compute())

@@ -251,7 +251,7 @@ def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
     ``solid.invert(centres, tol).converged`` says, found without inverting
     most centres (the core's ``voxel`` module, docs/scale.md "Voxelising"):
 
-    - a centre in no box of the solid's sub-cells (about :data:`VOXEL_BOXES`)
+    - a centre in no box of the solid's sub-cells (about ``VOXEL_BOXES``)
       is outside;
     - when the solid does not fold (its validity report is valid or
       left-handed), a box of voxels that meets no box of the boundary's
@@ -277,6 +277,11 @@ def voxelize(solid, pitch=None, shape=None, *, chunks, tol=None) -> Voxels:
     return Voxels(occ, origin, step)
 
 
+#: dask ``to_zarr`` arguments that write into an existing store: with them
+#: the store is written in place, not through a temporary directory.
+_IN_PLACE = ("component", "region", "append_dim", "mode")
+
+
 def to_zarr(x, path, *, overwrite=False, attrs=None, **kwargs):
     """Write a dask array to a zarr store at ``path`` block by block (dask's
     ``to_zarr``: at most a few blocks in memory at once). An existing path is
@@ -286,9 +291,11 @@ def to_zarr(x, path, *, overwrite=False, attrs=None, **kwargs):
     ``path``, renamed to ``path`` only when every block is written, so a
     failed or interrupted write leaves no store and an old store at ``path``
     stays whole. ``attrs`` (a dict) are stored with the array. A URL
-    (``"s3://..."``) or ``compute=False`` writes in place."""
+    (``"s3://..."``), ``compute=False`` or an argument that writes into an
+    existing store (``component=``, ``region=``) writes in place."""
+    import secrets
     import shutil
-    import tempfile
+    import time
 
     _da("bsolid.dask.to_zarr")
     zarr = require("zarr", "dask", "bsolid.dask.to_zarr")
@@ -297,31 +304,38 @@ def to_zarr(x, path, *, overwrite=False, attrs=None, **kwargs):
         raise ValueError(f"path {str(path)!r} exists; pass overwrite=True to replace it")
     if attrs is not None and not isinstance(attrs, dict):
         raise TypeError(f"attrs must be a dict, got {type(attrs).__name__}")
-    if "://" in p or kwargs.get("compute", True) is False:
+    if "://" in p or kwargs.get("compute", True) is False or any(k in kwargs for k in _IN_PLACE):
         out = x.to_zarr(p, overwrite=overwrite, **kwargs)
         if attrs:
             zarr.open(p, mode="r+").attrs.update(attrs)
         return out
     full = os.path.abspath(p.rstrip(os.sep) or p)
-    tmp = tempfile.mkdtemp(prefix=f".{os.path.basename(full)}.", suffix=".tmp", dir=os.path.dirname(full))
+    parent = os.path.dirname(full)
+    os.makedirs(parent, exist_ok=True)
+    # a hidden sibling (the same file system, so the rename is atomic), made
+    # with the mode a store made in place would have
+    tmp = os.path.join(parent, f".{os.path.basename(full)}.{secrets.token_hex(6)}.tmp")
+    os.mkdir(tmp)
     try:
         out = x.to_zarr(tmp, overwrite=True, **kwargs)
         if attrs:
             zarr.open(tmp, mode="r+").attrs.update(attrs)
-        if os.path.exists(full):
-            if not overwrite:
-                raise ValueError(f"path {str(path)!r} exists; pass overwrite=True to replace it")
+        if not os.path.exists(full):
+            os.rename(tmp, full)
+        elif not overwrite:
+            raise ValueError(f"path {str(path)!r} exists; pass overwrite=True to replace it")
+        else:
             old = tmp + ".old"
             os.rename(full, old)
-            os.rename(tmp, full)
+            try:
+                os.rename(tmp, full)
+            except BaseException:
+                os.rename(old, full)  # the old store back where it was
+                raise
             shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(tmp, full)
     except BaseException:
         # blocks still running on other threads may write for a moment after
         # the first error: remove until the directory stays gone
-        import time
-
         for _ in range(100):
             shutil.rmtree(tmp, ignore_errors=True)
             time.sleep(0.02)

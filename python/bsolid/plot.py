@@ -426,8 +426,10 @@ class Scene:
         from matplotlib.cm import ScalarMappable
         from matplotlib.colors import Normalize
 
+        # the strip right of the picture (at most 0.3 of the width) shared out
+        each = (1.0 - width - 0.02) / max(len(bars), 1)
         for k, (label, lo, hi, cmap) in enumerate(bars):
-            cax = fig.add_axes([width + 0.02 + 0.1 * k, 0.15, 0.022, 0.7])
+            cax = fig.add_axes([width + 0.02 + each * k, 0.15, min(0.022, 0.3 * each), 0.7])
             norm = Normalize(lo, hi) if hi > lo else Normalize(lo - 0.5, hi + 0.5)
             cb = fig.colorbar(ScalarMappable(norm=norm, cmap=matplotlib.colormaps[cmap]), cax=cax)
             cb.set_label(label, fontsize=9)

@@ -33,14 +33,14 @@ export function cutVector(cuts, ranges) {
   return cuts.map((c, d) => (ranges[d] && c < ranges[d][1] ? c : NO_CUT));
 }
 
-/** A tick value as the stills print it (`%.3g`). */
+/** A tick value as the stills print it (`%.3g`: the exponent after rounding to 3 digits decides the form). */
 export function formatTick(t) {
-  if (t === 0 || !Number.isFinite(t)) return String(t === 0 ? 0 : t);
-  const a = Math.abs(t);
-  if (a >= 1e-4 && a < 1e3) return String(Number(t.toPrecision(3)));
+  if (t === 0) return '0';
+  if (!Number.isFinite(t)) return String(t);
   const [m, e] = t.toExponential(2).split('e');
-  const mant = m.replace(/\.?0+$/, '');
   const exp = Number(e);
+  if (exp >= -4 && exp < 3) return String(Number(t.toPrecision(3)));
+  const mant = m.includes('.') ? m.replace(/0+$/, '').replace(/\.$/, '') : m;
   return `${mant}e${exp < 0 ? '-' : '+'}${String(Math.abs(exp)).padStart(2, '0')}`;
 }
 

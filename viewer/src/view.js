@@ -395,6 +395,7 @@ export class View {
     this.renderer.dispose();
     this.renderer.forceContextLoss(); // browsers keep few live contexts (a notebook re-runs cells)
     canvas.remove();
+    this.labelLayer.remove();
     this.overlay.dispose();
   }
 }

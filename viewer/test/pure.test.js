@@ -230,6 +230,7 @@ test('axis ticks: the stills\' five per axis from the box\'s lower corner, print
   assert.deepEqual(labels[6].position, [-3, -3, -1]);
   // Python's '%.3g' % t for each
   const cases = [[0, '0'], [1, '1'], [0.125, '0.125'], [2.0 / 3, '0.667'], [123.456, '123'], [1234.5, '1.23e+03'],
-    [-0.0001234, '-0.000123'], [1.5e-5, '1.5e-05'], [1e6, '1e+06'], [-2.5e-7, '-2.5e-07']];
+    [-0.0001234, '-0.000123'], [1.5e-5, '1.5e-05'], [1e6, '1e+06'], [-2.5e-7, '-2.5e-07'],
+    [999.7, '1e+03'], [9.9996e-5, '0.0001'], [0.00099996, '0.001'], [99.96, '100'], [-999.5, '-1e+03']];
   for (const [t, want] of cases) assert.equal(formatTick(t), want, `${t}`);
 });

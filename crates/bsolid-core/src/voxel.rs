@@ -15,23 +15,28 @@
 //! - **Regions.** The boundary faces of the solid (all six, less the seams of
 //!   closed directions) are cut the same way into patches about
 //!   [`PATCH_VOXELS`] voxels across, each with its Bézier box. When the solid
-//!   does not fold (its validity report is valid or left-handed), the map is
-//!   a local homeomorphism inside the domain, so the boundary of the solid
-//!   lies in the image of the domain's boundary, and the occupancy is
-//!   constant on any connected set that meets no patch box. The grid is
-//!   split like an octree: a box of voxels that meets no patch box takes the
-//!   occupancy of one of its centres; one that does is split until it is a
-//!   few voxels, whose centres are then tested one by one. The centres tested
+//!   does not fold, the map is a local homeomorphism inside the domain, so
+//!   the boundary of the solid lies in the image of the domain's boundary,
+//!   and the occupancy is constant on any connected set that meets no patch
+//!   box. "Does not fold" is the validity report's verdict (valid or
+//!   left-handed) at its default sampling, [`VALIDITY_SAMPLES`] points per
+//!   direction and knot-span cell: a fold between the samples is not seen.
+//!   The block is cut into slabs of [`SLAB`] voxel layers (one parallel task
+//!   each), and each slab is split like an octree: a box of voxels that meets
+//!   no patch box takes the occupancy of one of its centres; one that does is
+//!   split until it is a few voxels, whose centres are then tested one by
+//!   one. The centres tested
 //!   are those within a few voxels of the boundary, `O(n^2)` of an `n^3`
 //!   grid. A folded solid has every centre in a box tested.
 //! - **The test of one centre.** Newton's method in each sub-cell whose box
 //!   holds the centre, from the sub-cell's middle, each step held to the
 //!   sub-cell: it converges fast when the centre lies in the sub-cell (which
 //!   is close to affine), and otherwise it stops on a face of the sub-cell
-//!   with the step pointing out of it. A centre that no sub-cell settles
-//!   either way (a step that does not decrease the distance, a singular
-//!   Jacobian, no decision in [`CELL_ITERATIONS`] steps) is inverted by
-//!   [`TensorSpline::invert`]'s iteration.
+//!   with the step pointing out of it. A centre that no sub-cell hits, when
+//!   some sub-cell could not decide (a step that does not decrease the
+//!   distance, a singular Jacobian, no decision in [`CELL_ITERATIONS`]
+//!   steps), is inverted by [`TensorSpline::invert`]'s iteration on the solid
+//!   as given.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -49,18 +54,19 @@ pub const CELL_BOXES: usize = 32768;
 /// units, each axis by its pitch): the centres tested one by one are those
 /// within about this distance of the boundary.
 pub const PATCH_VOXELS: f64 = 2.0;
-/// Boundary patches at most (their boxes take 48 bytes each): beyond, the
-/// patches are larger and more centres are tested one by one.
+/// Boundary patches, about, at most (their boxes take 48 bytes each; a face
+/// keeps at least one patch per knot span): beyond, the patches are larger
+/// and more centres are tested one by one.
 pub const MAX_PATCHES: usize = 1 << 19;
 /// Newton steps per sub-cell at most.
 pub const CELL_ITERATIONS: usize = 24;
 /// Interior samples per direction and knot-span cell of the validity check
 /// that allows regions (the default of the validity report).
-const VALIDITY_SAMPLES: usize = 4;
+pub const VALIDITY_SAMPLES: usize = 4;
 /// A box of at most this many voxels that meets the boundary is not split.
 const LEAF: usize = 8;
 /// Voxel layers (along the first axis) per parallel task.
-const SLAB: usize = 4;
+pub const SLAB: usize = 4;
 
 type Aabb = [f64; 6];
 
@@ -137,6 +143,13 @@ impl Bins {
             }
         }
         for i in 0..total {
+            if u64::from(count[i]) + u64::from(count[i + 1]) > u64::from(u32::MAX) {
+                return Err(Error::AboveMaximum {
+                    param: "boxes".into(),
+                    max: i64::from(u32::MAX),
+                    value: i64::from(count[i]) + i64::from(count[i + 1]),
+                });
+            }
             count[i + 1] += count[i];
         }
         let mut items = try_filled(count[total] as usize, 0u32)?;
@@ -374,7 +387,10 @@ pub struct VoxelStats {
 
 /// The occupancy test of a solid on grids of one pitch ([module docs](self)).
 pub struct Occupancy {
+    /// The solid clamped (the same geometry): the sub-cells' evaluations.
     s: TensorSpline,
+    /// The solid as given: the general inversion's (closed directions wrap).
+    orig: TensorSpline,
     starts: Starts,
     cells: Vec<Cell>,
     cell_boxes: Vec<Aabb>,
@@ -500,9 +516,10 @@ impl Occupancy {
         let cell_boxes: Vec<Aabb> = cells.iter().map(|c| c.bx).collect();
         let cell_bins = Bins::new(&cell_boxes)?;
         let face_bins = Bins::new(&faces)?;
-        let starts = Starts::new(&s)?;
+        let starts = Starts::new(solid)?;
         Ok(Self {
             s,
+            orig: solid.clone(),
             starts,
             cells,
             cell_boxes,
@@ -534,6 +551,15 @@ impl Occupancy {
     ) -> Result<(Vec<bool>, VoxelStats)> {
         crate::error::check_finite("origin", &origin, &[3])?;
         crate::limits::check_voxels(&shape)?;
+        for c in 0..3 {
+            if start[c].checked_add(shape[c]).is_none_or(|e| e > 1 << 53) {
+                return Err(Error::AboveMaximum {
+                    param: "start".into(),
+                    max: 1 << 53,
+                    value: i64::try_from(start[c]).unwrap_or(i64::MAX),
+                });
+            }
+        }
         let mut out = try_filled(shape[0] * shape[1] * shape[2], false)?;
         let stats = [0, 1, 2].map(|_| AtomicUsize::new(0));
         let layer = shape[1] * shape[2];
@@ -644,7 +670,7 @@ impl Occupancy {
         }
         if unsure {
             stats.inverted += 1;
-            return self.starts.invert_one(&self.s, *p, self.tol).converged;
+            return self.starts.invert_one(&self.orig, *p, self.tol).converged;
         }
         false
     }
@@ -696,8 +722,9 @@ impl Occupancy {
                 step *= 0.5;
             }
             let Some((z, rz, dz)) = accepted else {
-                // no decrease: on a face with the solution beyond it, or unsure
-                return if held && over > 1e-6 {
+                // no decrease: settled on a face with the solution beyond it
+                // (held there the step before too), or unsure
+                return if held && held_before && over > 1e-6 {
                     Verdict::Out
                 } else {
                     Verdict::Unsure
@@ -861,11 +888,7 @@ mod tests {
         for i in 0..n[0] {
             for j in 0..n[1] {
                 for k in 0..n[2] {
-                    pts.extend([
-                        origin[0] + i as f64 * 0.2,
-                        origin[1] + j as f64 * 0.2,
-                        origin[2] + k as f64 * 0.2,
-                    ]);
+                    pts.extend([0, 1, 2].map(|c| origin[c] + [i, j, k][c] as f64 * pitch[c]));
                 }
             }
         }
