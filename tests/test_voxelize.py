@@ -202,3 +202,15 @@ def test_bsolid_voxelize_writes_npz_and_zarr(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == before
     assert main(["voxelize", str(model), "-o", str(out), "--shape", "4", "--overwrite"]) == 0
     assert zarr.open(str(out), mode="r").shape == (4, 4, 4)
+
+
+def test_extreme_solids_voxelize_or_say_why():
+    g = np.stack(np.meshgrid(*[np.linspace(0, 1, 3)] * 3, indexing="ij"), axis=-1)
+    for scale in (1e300, 1e-300):
+        assert bsolid.BSplineSolid(g * scale, degree=2).voxelize(shape=4).occupancy.all()
+    assert bsolid.BSplineSolid(g + 1e12, degree=2).voxelize(shape=4).occupancy.all()
+    wide = g.copy()
+    wide[..., 0] *= 1e308
+    wide[0, ..., 0] = -1e308
+    with pytest.raises(ValueError, match="wider than the largest float"):
+        bsolid.BSplineSolid(wide, degree=1).voxelize(shape=4)

@@ -129,7 +129,11 @@ def _voxel_grid(solid, pitch, shape, tol):
         raise ValueError("voxelize needs exactly one of pitch= or shape=")
     pts = np.asarray(solid.control_points).reshape(-1, 3)
     box_lo, box_hi = pts.min(axis=0), pts.max(axis=0)
-    extent = box_hi - box_lo
+    with np.errstate(over="ignore"):
+        extent = box_hi - box_lo
+    if not np.isfinite(extent).all():
+        raise ValueError(f"solid's control-net box from {box_lo.tolist()} to {box_hi.tolist()} is wider than the largest float; "
+                         "scale the solid to voxelize it")
     if shape is not None:
         n = np.asarray(shape, dtype=object).ravel()
         n = np.repeat(n, 3) if n.size == 1 else n

@@ -108,10 +108,30 @@ impl Bins {
         let ext = [0, 1, 2].map(|c| (hi[c] - lo[c]).max(0.0));
         let big = ext.iter().fold(0.0f64, |m, &e| m.max(e));
         let target = (boxes.len().max(1) as f64).min(1e7);
+        // and no bin narrower than half the median box, so that a box spans a
+        // few bins per axis (boxes grown by a tolerance larger than the solid
+        // would otherwise each fill every bin)
+        let median = |c: usize| {
+            let mut w: Vec<f64> = boxes.iter().map(|b| b[3 + c] - b[c]).collect();
+            if w.is_empty() {
+                return 0.0;
+            }
+            let mid = w.len() / 2;
+            *w.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
         let n = if big > 0.0 {
             let rel = ext.map(|e| (e / big).max(1e-3));
             let k = (target / (rel[0] * rel[1] * rel[2])).cbrt();
-            rel.map(|r| ((r * k).ceil() as usize).clamp(1, 1024))
+            [0, 1, 2].map(|c| {
+                let by_count = (rel[c] * k).ceil();
+                let m = median(c);
+                let by_size = if m > 0.0 {
+                    (2.0 * ext[c] / m).ceil()
+                } else {
+                    by_count
+                };
+                (by_count.min(by_size) as usize).clamp(1, 1024)
+            })
         } else {
             [1; 3]
         };
@@ -930,5 +950,22 @@ mod tests {
             .is_empty());
         let (far, stats) = occ.classify([50.0, 0.0, 0.0], [0; 3], [3; 3]).expect("far");
         assert!(far.iter().all(|&v| !v) && stats.tested == 0);
+    }
+
+    /// Boxes grown by a tolerance far larger than the solid (a tiny solid
+    /// with the default tolerance) fill a few bins each, not every bin.
+    #[test]
+    fn boxes_wider_than_the_solid_fill_few_bins() {
+        let t = crate::shapes::torus(2e-200, 1e-200, 0.0, std::f64::consts::TAU).expect("torus");
+        let occ = Occupancy::new(&t, [1e-201; 3], 1e-12, CELL_BOXES).expect("occupancy");
+        assert!(occ.cell_bins.items.len() <= 8 * occ.cells.len());
+        assert!(occ.face_bins.items.len() <= 8 * occ.faces.len().max(1));
+        let (got, _) = occ
+            .classify([-3e-200, -3e-200, -1e-200], [0; 3], [4, 4, 4])
+            .expect("classify");
+        assert!(
+            got.iter().all(|&v| v),
+            "every centre within tol of the solid"
+        );
     }
 }
