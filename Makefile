@@ -88,13 +88,14 @@ test-python: $(VENV)/.built $(VIEWER_BUNDLE) chromium
 	$(PY) -m pytest -q
 
 # cargo fuzz (nightly, libFuzzer) on the core: arbitrary input to the
-# constructor and evaluation, and chains of refinements (crates/bsolid-core/fuzz).
+# constructor and evaluation, chains of refinements, and the voxel occupancy
+# test (crates/bsolid-core/fuzz).
 # `make fuzz` runs each target FUZZ_TIME seconds, `make test` FUZZ_TEST_TIME.
 # The seed corpora in the repository are only read: what a run finds goes to
 # target/fuzz/corpus (cargo fuzz cmin it into the seeds when it adds coverage),
 # a crashing input to crates/bsolid-core/fuzz/artifacts.
 FUZZ_DIR := crates/bsolid-core/fuzz
-FUZZ_TARGETS := construct_evaluate refine
+FUZZ_TARGETS := construct_evaluate refine voxelize
 FUZZ_TIME ?= 30
 FUZZ_TEST_TIME ?= 20
 FUZZ_RUN = cargo +nightly fuzz run --fuzz-dir $(FUZZ_DIR) --target-dir target/fuzz/build
