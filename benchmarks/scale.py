@@ -28,6 +28,14 @@ import numpy as np
 sys.path.insert(0, {here!r})
 import run as R
 s = R.cubic_nurbs(20)
+
+
+def peak():
+    # this process's peak resident memory (VmHWM) in bytes
+    with open("/proc/self/status") as f:
+        return [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
+
+
 n, chunk, path, job = {n}, {chunk}, {path!r}, {job!r}
 g = np.linspace(0, 1, n)
 t0 = time.perf_counter()
@@ -56,12 +64,8 @@ elif job == "distributed":
         bd.to_zarr(X, path, overwrite=True, compressors=None)
         pts = n ** 3
         dt_job = time.perf_counter() - t0
-        def peak():
-            with open("/proc/self/status") as f:
-                return [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
         workers = client.run(peak)
-    with open("/proc/self/status") as f:
-        client_hwm = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
+    client_hwm = peak()
     hwm_job = max(workers.values())
 elif job == "voxels":
     import dask, zarr
@@ -72,9 +76,7 @@ elif job == "voxels":
     with dask.config.set(scheduler="threads", num_workers=2):
         bd.to_zarr(vox.occupancy, path, overwrite=True)
     pts = n ** 3
-    dt_job = time.perf_counter() - t0
-    with open("/proc/self/status") as f:
-        hwm_job = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
+    dt_job, hwm_job = time.perf_counter() - t0, peak()
     import dask.array as da
     inside = float(da.from_zarr(path).mean().compute())   # after the peak is read: chunk by chunk
 elif job == "invert":
@@ -96,9 +98,7 @@ else:
     with dask.config.set(scheduler="threads", num_workers=2):
         bd.to_zarr(X, path, overwrite=True, compressors=None)   # uncompressed: float grids compress poorly
     pts = n ** 3
-dt = time.perf_counter() - t0
-with open("/proc/self/status") as f:
-    hwm = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0] * 1024
+dt, hwm = time.perf_counter() - t0, peak()
 if job in ("voxels", "distributed"):
     dt, hwm = dt_job, hwm_job
 extra = {{"inside": inside}} if job == "voxels" else {{"client_peak_bytes": client_hwm}} if job == "distributed" else {{}}

@@ -135,27 +135,13 @@ def atomic_target(path):
     ValueError
         The target exists and is not a regular file (a device, a FIFO, a directory).
     """
-    target = os.path.realpath(os.fspath(path))
+    target, old = _target(path)
     folder, name = os.path.split(target)
-    try:
-        old = os.stat(target)
-    except FileNotFoundError:
-        old = None
-    if old is not None and not stat.S_ISREG(old.st_mode):
-        raise ValueError(f"{os.fspath(path)} is {file_kind(old.st_mode)}, not a regular file: bsolid writes only regular files")
     _remove_stale(folder, name)
     fd, tmp = _new_temp(folder, name)
     try:
         try:
-            if old is not None:
-                # the old file's permission bits (the new file's come from the umask)
-                if hasattr(os, "fchmod"):
-                    os.fchmod(fd, stat.S_IMODE(old.st_mode) & 0o777)
-                else:
-                    os.chmod(tmp, stat.S_IMODE(old.st_mode) & 0o777)
-                if hasattr(os, "fchown") and (old.st_uid, old.st_gid) != (os.getuid(), os.getgid()):
-                    with contextlib.suppress(OSError):
-                        os.fchown(fd, old.st_uid, old.st_gid)
+            _keep_mode(fd, old, tmp)
         finally:
             os.close(fd)
         yield tmp
@@ -196,10 +182,15 @@ def _target(path):
     return target, old
 
 
-def _keep_mode(fd, old):
+def _keep_mode(fd, old, path=None):
+    """The old file's permission bits and owner on the new file (its own come
+    from the umask); ``path`` names it where there is no ``fchmod``."""
     if old is None:
         return
-    os.fchmod(fd, stat.S_IMODE(old.st_mode) & 0o777)
+    if hasattr(os, "fchmod"):
+        os.fchmod(fd, stat.S_IMODE(old.st_mode) & 0o777)
+    else:
+        os.chmod(path, stat.S_IMODE(old.st_mode) & 0o777)
     if hasattr(os, "fchown") and (old.st_uid, old.st_gid) != (os.getuid(), os.getgid()):
         with contextlib.suppress(OSError):
             os.fchown(fd, old.st_uid, old.st_gid)

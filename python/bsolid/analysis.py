@@ -157,3 +157,29 @@ def _voxel_grid(solid, pitch, shape, tol):
             raise ValueError(f"tol must be one positive finite number, got {tol!r}")
         tol = float(t)
     return n, box_lo + step / 2, step, tol
+
+
+#: Voxels per slab when ``_voxelize`` reports progress.
+VOXEL_SLAB = 1 << 22
+
+
+def _voxelize(solid, pitch, shape, tol, progress=None):
+    """``solid.voxelize``: the occupancy in memory, in one call of the core,
+    or with ``progress(done, total, what)`` in slabs of layers (the same
+    bits: the occupancy does not depend on the cut)."""
+    n, origin, step, tol = _voxel_grid(solid, pitch, shape, tol)
+    n = [int(k) for k in n]
+    _core.check_voxels(n)
+    test = _occupancy(solid, step, tol)
+    at = [float(x) for x in origin]
+    if progress is None:
+        occ, _ = test.classify(at, [0, 0, 0], n)
+        return Voxels(occ, origin, step)
+    occ = np.empty(n, dtype=bool)
+    rows = max(1, VOXEL_SLAB // max(n[1] * n[2], 1))
+    for i0 in range(0, n[0], rows):
+        progress(i0, n[0], "layers")
+        k = min(rows, n[0] - i0)
+        occ[i0:i0 + k], _ = test.classify(at, [i0, 0, 0], [k, n[1], n[2]])
+    progress(n[0], n[0], "done")
+    return Voxels(occ, origin, step)

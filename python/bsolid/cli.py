@@ -413,24 +413,10 @@ def _cmd_voxelize(args):
     kw = {key: (v[0] if isinstance(v, list) and len(v) == 1 else v) for key, v in kw.items() if v is not None}
     bar = _Progress()
     if ext == ".npz":
-        # solid.voxelize, in slabs of layers so that a big grid shows its
-        # progress (the same bits: the occupancy does not depend on the cut)
-        from .analysis import Voxels, _occupancy, _voxel_grid
+        from .analysis import _voxelize
 
-        n, origin, step, tol = _voxel_grid(s, kw.get("pitch"), kw.get("shape"), kw.get("tol"))
-        n = [int(k) for k in n]
-        from . import _core
-
-        _core.check_voxels(n)
-        test = _occupancy(s, step, tol)
-        occ = np.empty(n, dtype=bool)
-        rows = max(1, _VOXEL_LAYERS // max(n[1] * n[2], 1))
-        for i0 in range(0, n[0], rows):
-            bar(i0, n[0], "layers")
-            k = min(rows, n[0] - i0)
-            occ[i0:i0 + k], _ = test.classify([float(x) for x in origin], [i0, 0, 0], [k, n[1], n[2]])
-        bar(n[0], n[0], "done")
-        vox = Voxels(occ, origin, step)
+        vox = _voxelize(s, kw.get("pitch"), kw.get("shape"), kw.get("tol"), progress=bar)  # in slabs: progress
+        occ = vox.occupancy
         buf = _io.BytesIO()
         np.savez_compressed(buf, occupancy=occ, origin=vox.origin, pitch=vox.pitch)
         atomic_write(args.output, buf.getvalue())
@@ -548,9 +534,6 @@ def _cmd_demo(args):
 
 #: Largest ``--shape`` count of ``bsolid lattice`` in one direction.
 MAX_LATTICE_SIDE = 1000
-#: Voxels per slab of ``bsolid voxelize -o OUT.npz``: the progress bar moves once per slab.
-_VOXEL_LAYERS = 1 << 22
-
 #: Vertices per block of ``bsolid deform``: the progress bar moves once per block.
 _DEFORM_BLOCK = 1 << 16
 

@@ -862,12 +862,9 @@ class BSplineSolid(_TensorProduct):
         >>> vox.occupancy.shape, round(float(vox.occupancy.mean()), 3)
         ((40, 40, 14), 0.55)
         """
-        from .analysis import _occupancy, _voxel_grid, Voxels
+        from .analysis import _voxelize
 
-        n, origin, step, tol = _voxel_grid(self, pitch, shape, tol)
-        _core.check_voxels([int(k) for k in n])
-        occ, _ = _occupancy(self, step, tol).classify([float(x) for x in origin], [0, 0, 0], [int(k) for k in n])
-        return Voxels(occ, origin, step)
+        return _voxelize(self, pitch, shape, tol)
 
     def contains(self, points, tol=None) -> np.ndarray:
         """Whether each point lies in the solid (boundary included): inversion converges."""

@@ -138,6 +138,116 @@ fn element_spans(dir: &Direction) -> Vec<usize> {
         .collect()
 }
 
+/// The elements of a spline (non-empty knot-span boxes, C order, `u`
+/// slowest) and their homogeneous Bézier nets, one element at a time: the
+/// extraction's and the voxel boxes' one computation.
+pub(crate) struct BezierNets {
+    /// Per direction the spans of the elements.
+    pub(crate) spans: Vec<Vec<usize>>,
+    /// Per direction, per element, its `(p + 1) x (p + 1)` operator.
+    pub(crate) ops: Vec<Vec<f64>>,
+    /// Degree per direction (0 for a missing one).
+    pub(crate) p: [usize; 3],
+    /// Elements per direction.
+    pub(crate) counts: [usize; 3],
+    /// Control points per element.
+    pub(crate) per: usize,
+}
+
+impl BezierNets {
+    pub(crate) fn new(s: &TensorSpline) -> Self {
+        let spans: Vec<Vec<usize>> = (0..3).map(|d| element_spans(&s.dirs[d])).collect();
+        let p = [0, 1, 2].map(|d| s.dirs[d].degree);
+        let ops = (0..3)
+            .map(|d| {
+                spans[d]
+                    .iter()
+                    .flat_map(|&sp| span_operator(s.dirs[d].knots(), sp, p[d]))
+                    .collect()
+            })
+            .collect();
+        let counts = [0, 1, 2].map(|d| spans[d].len());
+        Self {
+            spans,
+            ops,
+            p,
+            counts,
+            per: p.iter().map(|x| x + 1).product(),
+        }
+    }
+
+    pub(crate) fn elements(&self) -> usize {
+        self.counts.iter().product()
+    }
+
+    /// Element `e`'s index per direction.
+    pub(crate) fn index(&self, e: usize) -> [usize; 3] {
+        let c = self.counts;
+        [e / (c[1] * c[2]), (e / c[2]) % c[1], e % c[2]]
+    }
+
+    /// Element `e`'s homogeneous Bézier net in `loc` (`per * stride`, local C
+    /// order): its B-spline net, then `C_u^T`, `C_v^T`, `C_w^T` along the
+    /// axes (`tmp` the same size, scratch); with `ix`, the flat user indices
+    /// of its control points.
+    pub(crate) fn fill(
+        &self,
+        s: &TensorSpline,
+        e: usize,
+        loc: &mut Vec<f64>,
+        tmp: &mut Vec<f64>,
+        mut ix: Option<&mut [usize]>,
+    ) {
+        let (p, stride) = (self.p, s.stride);
+        let p1 = p.map(|x| x + 1);
+        let el = self.index(e);
+        let first = [0, 1, 2].map(|d| self.spans[d][el[d]] - p[d]);
+        let (n2, n3) = (s.dirs[1].n_net(), s.dirs[2].n_net());
+        let mut a = 0;
+        for i in 0..p1[0] {
+            for j in 0..p1[1] {
+                for l in 0..p1[2] {
+                    let (gi, gj, gl) = (first[0] + i, first[1] + j, first[2] + l);
+                    if let Some(ix) = ix.as_deref_mut() {
+                        ix[a] = (s.user_index(0, gi) * s.dirs[1].n + s.user_index(1, gj))
+                            * s.dirs[2].n
+                            + s.user_index(2, gl);
+                    }
+                    let off = ((gi * n2 + gj) * n3 + gl) * stride;
+                    loc[a * stride..(a + 1) * stride].copy_from_slice(&s.net[off..off + stride]);
+                    a += 1;
+                }
+            }
+        }
+        for d in 0..3 {
+            if p[d] == 0 {
+                continue;
+            }
+            let c = &self.ops[d][el[d] * p1[d] * p1[d]..(el[d] + 1) * p1[d] * p1[d]];
+            // axis d of the local (p1[0], p1[1], p1[2], stride) array
+            let inner: usize = p1[d + 1..].iter().product::<usize>() * stride;
+            let outer: usize = p1[..d].iter().product();
+            tmp.fill(0.0);
+            for o in 0..outer {
+                for jb in 0..p1[d] {
+                    for ia in 0..p1[d] {
+                        let coef = c[ia * p1[d] + jb];
+                        if coef == 0.0 {
+                            continue;
+                        }
+                        let src = (o * p1[d] + ia) * inner;
+                        let dst = (o * p1[d] + jb) * inner;
+                        for x in 0..inner {
+                            tmp[dst + x] += coef * loc[src + x];
+                        }
+                    }
+                }
+            }
+            std::mem::swap(loc, tmp);
+        }
+    }
+}
+
 /// The extraction operator of span `s` of degree `p` over `knots`: row `i`
 /// the Bernstein coefficients on `[a, b] = [knots[s], knots[s+1]]` of
 /// `N_{s-p+i}`.
@@ -376,26 +486,15 @@ impl TensorSpline {
     /// points, named `elements`), or memory the system refuses.
     pub fn bezier_extraction(&self) -> Result<Extraction> {
         let nd = self.ndir;
-        let spans: Vec<Vec<usize>> = (0..3).map(|d| element_spans(&self.dirs[d])).collect();
-        let counts: Vec<usize> = spans.iter().map(Vec::len).collect();
-        let p: [usize; 3] = [0, 1, 2].map(|d| self.dirs[d].degree);
-        let per: usize = p.iter().map(|x| x + 1).product();
+        let nets = BezierNets::new(self);
+        let (counts, per) = (nets.counts, nets.per);
         check(
             "elements",
             "the Bézier extraction",
             &[counts[0], counts[1], counts[2], per],
             extraction_bytes(self.dim),
         )?;
-        let ops: Vec<Vec<f64>> = (0..3)
-            .map(|d| {
-                let dir = &self.dirs[d];
-                spans[d]
-                    .iter()
-                    .flat_map(|&s| span_operator(dir.knots(), s, dir.degree))
-                    .collect()
-            })
-            .collect();
-        let nel = counts[0] * counts[1] * counts[2];
+        let nel = nets.elements();
         let stride = self.stride;
         let rational = self.is_rational();
         let mut ien = try_filled(nel * per, 0usize)?;
@@ -405,59 +504,10 @@ impl TensorSpline {
         } else {
             None
         };
-        let (n2, n3) = (self.dirs[1].n_net(), self.dirs[2].n_net());
-        let p1 = [p[0] + 1, p[1] + 1, p[2] + 1];
         let work = |e: usize, ix: &mut [usize], pts: &mut [f64], ws: Option<&mut [f64]>| {
-            let el = [
-                e / (counts[1] * counts[2]),
-                (e / counts[2]) % counts[1],
-                e % counts[2],
-            ];
-            let first = [0, 1, 2].map(|d| spans[d][el[d]] - p[d]);
-            let c = [0, 1, 2].map(|d| &ops[d][el[d] * p1[d] * p1[d]..(el[d] + 1) * p1[d] * p1[d]]);
-            // the local homogeneous net, then C_u^T, C_v^T, C_w^T along its axes
             let mut loc = vec![0.0; per * stride];
-            let mut a = 0;
-            for i in 0..p1[0] {
-                for j in 0..p1[1] {
-                    for l in 0..p1[2] {
-                        let (gi, gj, gl) = (first[0] + i, first[1] + j, first[2] + l);
-                        ix[a] = (self.user_index(0, gi) * self.dirs[1].n + self.user_index(1, gj))
-                            * self.dirs[2].n
-                            + self.user_index(2, gl);
-                        let off = ((gi * n2 + gj) * n3 + gl) * stride;
-                        loc[a * stride..(a + 1) * stride]
-                            .copy_from_slice(&self.net[off..off + stride]);
-                        a += 1;
-                    }
-                }
-            }
             let mut tmp = vec![0.0; per * stride];
-            for d in 0..3 {
-                if p[d] == 0 {
-                    continue;
-                }
-                // axis d of the local (p1[0], p1[1], p1[2], stride) array
-                let inner: usize = p1[d + 1..].iter().product::<usize>() * stride;
-                let outer: usize = p1[..d].iter().product();
-                tmp.fill(0.0);
-                for o in 0..outer {
-                    for jb in 0..p1[d] {
-                        for ia in 0..p1[d] {
-                            let coef = c[d][ia * p1[d] + jb];
-                            if coef == 0.0 {
-                                continue;
-                            }
-                            let src = (o * p1[d] + ia) * inner;
-                            let dst = (o * p1[d] + jb) * inner;
-                            for x in 0..inner {
-                                tmp[dst + x] += coef * loc[src + x];
-                            }
-                        }
-                    }
-                }
-                std::mem::swap(&mut loc, &mut tmp);
-            }
+            nets.fill(self, e, &mut loc, &mut tmp, Some(ix));
             let dim = self.dim;
             match ws {
                 Some(ws) => {
@@ -494,16 +544,16 @@ impl TensorSpline {
         let bounds = (0..3)
             .map(|d| {
                 let k = self.dirs[d].knots();
-                spans[d].iter().map(|&s| (k[s], k[s + 1])).collect()
+                nets.spans[d].iter().map(|&s| (k[s], k[s + 1])).collect()
             })
             .collect::<Vec<_>>();
         Ok(Extraction {
             ndir: nd,
             dim: self.dim,
-            degree: p[..nd].to_vec(),
-            spans: spans[..nd].to_vec(),
+            degree: nets.p[..nd].to_vec(),
+            spans: nets.spans[..nd].to_vec(),
             bounds: bounds[..nd].to_vec(),
-            operators: ops[..nd].to_vec(),
+            operators: nets.ops[..nd].to_vec(),
             ien,
             points,
             weights,

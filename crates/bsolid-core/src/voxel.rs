@@ -44,7 +44,7 @@ use rayon::prelude::*;
 
 use crate::analysis::Starts;
 use crate::error::{Error, Result};
-use crate::iga::span_operator;
+use crate::iga::BezierNets;
 use crate::limits::{check, check_interrupt, try_filled};
 use crate::tensor::TensorSpline;
 
@@ -254,86 +254,22 @@ fn holds(a: &Aabb, p: &[f64; 3]) -> bool {
 /// Per element (non-empty knot-span box, C order) of `s`, its parameter box
 /// and the box of its Bézier control points, grown by `grow`.
 fn element_boxes(s: &TensorSpline, grow: f64) -> Result<Vec<Cell>> {
-    let dirs = &s.dirs;
-    let spans: Vec<Vec<usize>> = (0..3)
-        .map(|d| {
-            let k = dirs[d].knots();
-            (dirs[d].degree()..dirs[d].n_net())
-                .filter(|&i| k[i] < k[i + 1])
-                .collect()
-        })
-        .collect();
-    let counts = [0, 1, 2].map(|d| spans[d].len());
-    check("cells", "the voxel boxes", &counts, size_of::<Cell>())?;
-    let p = [0, 1, 2].map(|d| dirs[d].degree());
-    let p1 = p.map(|x| x + 1);
-    let per = p1[0] * p1[1] * p1[2];
-    let ops: Vec<Vec<f64>> = (0..3)
-        .map(|d| {
-            spans[d]
-                .iter()
-                .flat_map(|&sp| span_operator(dirs[d].knots(), sp, p[d]))
-                .collect()
-        })
-        .collect();
-    let (n2, n3) = (dirs[1].n_net(), dirs[2].n_net());
-    let stride = s.stride;
-    let rational = s.is_rational();
-    let nel = counts[0] * counts[1] * counts[2];
+    let nets = BezierNets::new(s);
+    check("cells", "the voxel boxes", &nets.counts, size_of::<Cell>())?;
+    let (per, stride, rational) = (nets.per, s.stride, s.is_rational());
     let mut cells = try_filled(
-        nel,
+        nets.elements(),
         Cell {
             bx: [0.0; 6],
             lo: [0.0; 3],
             hi: [0.0; 3],
         },
     )?;
+    let knots = [0, 1, 2].map(|d| s.dirs[d].knots());
     cells.par_iter_mut().enumerate().for_each_init(
         || (vec![0.0; per * stride], vec![0.0; per * stride]),
         |(loc, tmp), (e, cell)| {
-            let el = [
-                e / (counts[1] * counts[2]),
-                (e / counts[2]) % counts[1],
-                e % counts[2],
-            ];
-            let first = [0, 1, 2].map(|d| spans[d][el[d]] - p[d]);
-            let mut a = 0;
-            for i in 0..p1[0] {
-                for j in 0..p1[1] {
-                    for l in 0..p1[2] {
-                        let off =
-                            (((first[0] + i) * n2 + first[1] + j) * n3 + first[2] + l) * stride;
-                        loc[a * stride..(a + 1) * stride]
-                            .copy_from_slice(&s.net[off..off + stride]);
-                        a += 1;
-                    }
-                }
-            }
-            for d in 0..3 {
-                if p[d] == 0 {
-                    continue;
-                }
-                let c = &ops[d][el[d] * p1[d] * p1[d]..(el[d] + 1) * p1[d] * p1[d]];
-                let inner: usize = p1[d + 1..].iter().product::<usize>() * stride;
-                let outer: usize = p1[..d].iter().product();
-                tmp.fill(0.0);
-                for o in 0..outer {
-                    for jb in 0..p1[d] {
-                        for ia in 0..p1[d] {
-                            let coef = c[ia * p1[d] + jb];
-                            if coef == 0.0 {
-                                continue;
-                            }
-                            let src = (o * p1[d] + ia) * inner;
-                            let dst = (o * p1[d] + jb) * inner;
-                            for x in 0..inner {
-                                tmp[dst + x] += coef * loc[src + x];
-                            }
-                        }
-                    }
-                }
-                std::mem::swap(loc, tmp);
-            }
+            nets.fill(s, e, loc, tmp, None);
             let mut bx = [
                 f64::INFINITY,
                 f64::INFINITY,
@@ -356,10 +292,10 @@ fn element_boxes(s: &TensorSpline, grow: f64) -> Result<Vec<Cell>> {
                 bx[c] -= pad;
                 bx[3 + c] += pad;
             }
-            let knots = [0, 1, 2].map(|d| dirs[d].knots());
+            let el = nets.index(e);
             cell.bx = bx;
-            cell.lo = [0, 1, 2].map(|d| knots[d][spans[d][el[d]]]);
-            cell.hi = [0, 1, 2].map(|d| knots[d][spans[d][el[d]] + 1]);
+            cell.lo = [0, 1, 2].map(|d| knots[d][nets.spans[d][el[d]]]);
+            cell.hi = [0, 1, 2].map(|d| knots[d][nets.spans[d][el[d]] + 1]);
         },
     );
     Ok(cells)

@@ -287,20 +287,18 @@ class EditSession:
             self._commit(self.spline)
 
     def _op_undo(self, msg):
-        self._end_drag()
-        if not self.undo_steps:
-            raise EditError("nothing to undo")
-        self.redo_steps.append(self.spline)
-        self.spline = self.undo_steps.pop()
-        self.dirty = True
-        self._check()
+        self._step(self.undo_steps, self.redo_steps, "undo")
 
     def _op_redo(self, msg):
+        self._step(self.redo_steps, self.undo_steps, "redo")
+
+    def _step(self, back, forth, what):
+        """Undo or redo: the spline from the top of ``back``, the current one onto ``forth``."""
         self._end_drag()
-        if not self.redo_steps:
-            raise EditError("nothing to redo")
-        self.undo_steps.append(self.spline)
-        self.spline = self.redo_steps.pop()
+        if not back:
+            raise EditError(f"nothing to {what}")
+        forth.append(self.spline)
+        self.spline = back.pop()
         self.dirty = True
         self._check()
 
